@@ -1,0 +1,1 @@
+//! curvlod-curvature (work in progress).

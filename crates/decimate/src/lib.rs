@@ -1,0 +1,1 @@
+//! curvlod-decimate (work in progress).

@@ -1,0 +1,1 @@
+//! curvlod-io (work in progress).

@@ -1,0 +1,1 @@
+//! curvlod-lod (work in progress).

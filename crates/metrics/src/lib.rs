@@ -1,0 +1,1 @@
+//! curvlod-metrics (work in progress).
