@@ -1,1 +1,39 @@
-fn main() {}
+//! The `curvlod` command line: argument parsing, progress and output around the library crates.
+//! Each subcommand lives in `src/cmd/<name>.rs` and only glues crates together.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+
+/// Curvature-guided mesh simplification and LOD chains.
+#[derive(Parser)]
+#[command(name = "curvlod", version, about, long_about = None)]
+struct Cli {
+    /// Print nothing but errors (and `--json` output).
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    Info(cmd::info::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ctx = cmd::Context { quiet: cli.quiet };
+    let result = match cli.command {
+        Command::Info(args) => cmd::info::run(&ctx, args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,9 @@
+//! One module per subcommand. Each has an `Args` (clap) and a `run`.
+
+pub mod info;
+
+/// Options every subcommand shares.
+pub struct Context {
+    /// No progress bars or human-readable chatter.
+    pub quiet: bool,
+}
