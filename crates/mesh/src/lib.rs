@@ -16,6 +16,7 @@
 
 mod builder;
 mod geometry;
+pub mod shapes;
 mod topology;
 
 pub use builder::{MeshBuilder, Weld};
@@ -56,11 +57,7 @@ impl Attributes {
             if len == wedges {
                 Ok(())
             } else {
-                Err(MeshError::AttributeLength {
-                    what,
-                    len,
-                    wedges,
-                })
+                Err(MeshError::AttributeLength { what, len, wedges })
             }
         };
         if let Some(n) = &self.normals {
@@ -210,7 +207,10 @@ pub struct MeshParts {
 
 impl Mesh {
     /// A mesh from positions and triangles alone, without attributes.
-    pub fn from_triangles(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<Mesh, MeshError> {
+    pub fn from_triangles(
+        positions: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<Mesh, MeshError> {
         Mesh::from_parts(MeshParts {
             positions,
             triangles,
