@@ -37,9 +37,14 @@ The default --methods are all but meshoptimizer. "seconds" is the simplification
 or writing), the median of --repeat runs.
 
 With --hausdorff, each result is measured against the original with pymeshlab's
-get_hausdorff_distance, both ways (it is one-sided): samplevert=True, sampleface=True,
+get_hausdorff_distance, both ways (it is one-sided), twice per way: samplevert=True with
+sampleface=True (mean, RMS and a max), then samplevert=True with sampleedge=True (a max only:
+the distance peaks along creases, where random face points miss the peak by several percent);
+"max" is the larger of the two, "max_faces" and "max_edges" each. Both calls use
 samplenum=max(--samples, vertices of the sampled mesh) so that every vertex is a sample,
-and maxdist = the larger bounding-box diagonal so that no sample is cut off.
+and maxdist = the larger bounding-box diagonal so that no sample is cut off; vertices that no
+triangle uses are removed first (meshing_remove_unreferenced_vertices), since they are not
+surface. "diagonal" is the original's bounding-box diagonal after that.
 
 Usage:
 
@@ -56,7 +61,8 @@ Output: DIR/<stem>.<method>.<N>.ply for every method and target, and DIR/peers.j
     {"input": ..., "vertices": V, "triangles": F, "versions": {...},
      "results": [{"method", "settings", "target_triangles", "triangles", "vertices",
                   "seconds", "runs", "output", "hausdorff"?: {"diagonal",
-                  "original_to_result": {"max", "mean", "rms", "samples"},
+                  "original_to_result": {"max", "mean", "rms", "samples", "max_faces",
+                                         "max_edges"},
                   "result_to_original": {...}}}]}
 
 Exit codes: 0 done; 2 bad arguments; 3 Python or a package missing (the message says how to
@@ -236,14 +242,23 @@ def hausdorff(modules, vertices, faces, result_vertices, result_faces, samples):
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=vertices, face_matrix=faces))
     ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.ascontiguousarray(result_vertices, dtype=np.float64),
                                face_matrix=np.ascontiguousarray(result_faces, dtype=np.int32)))
+    # Vertices no triangle uses are not surface, but MeshLab samples every vertex: drop them
+    # (the bunny has 1113), as curvlod-metrics does.
+    for i in (0, 1):
+        ms.set_current_mesh(i)
+        ms.meshing_remove_unreferenced_vertices()
     diagonal = max(ms.mesh(0).bounding_box().diagonal(), ms.mesh(1).bounding_box().diagonal())
 
     def one_way(sampled, target):
-        r = ms.get_hausdorff_distance(
-            sampledmesh=sampled, targetmesh=target, samplevert=True, sampleface=True,
-            samplenum=max(samples, ms.mesh(sampled).vertex_number()),
-            maxdist=pymeshlab.PureValue(diagonal))
-        return {"max": r["max"], "mean": r["mean"], "rms": r["RMS"], "samples": r["n_samples"]}
+        def run(**sampling):
+            return ms.get_hausdorff_distance(
+                sampledmesh=sampled, targetmesh=target, samplevert=True,
+                samplenum=max(samples, ms.mesh(sampled).vertex_number()),
+                maxdist=pymeshlab.PureValue(diagonal), **sampling)
+        faces = run(sampleface=True)
+        edges = run(sampleedge=True)
+        return {"max": max(faces["max"], edges["max"]), "mean": faces["mean"], "rms": faces["RMS"],
+                "samples": faces["n_samples"], "max_faces": faces["max"], "max_edges": edges["max"]}
 
     return {
         "diagonal": ms.mesh(0).bounding_box().diagonal(),

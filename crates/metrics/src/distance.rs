@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::SampleKind;
+
 /// Statistics of the distances from one surface's samples to the other surface.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct DistanceStats {
@@ -11,7 +13,8 @@ pub struct DistanceStats {
     pub mean: f64,
     /// The root mean square distance over the samples.
     pub rms: f64,
-    /// The number of samples.
+    /// The number of samples behind mean and RMS (edge samples, which only search for the
+    /// max, are not counted).
     pub samples: usize,
 }
 
@@ -34,6 +37,21 @@ impl DistanceStats {
             mean: sum / n,
             rms: (sum_sq / n).sqrt(),
             samples: distances.len(),
+        }
+    }
+
+    /// The statistics of samples' distances: the max over all of them, mean and RMS over the
+    /// vertex and face samples only (edge samples would weight short edges' surroundings).
+    pub(crate) fn from_samples(samples: &[(SampleKind, f64)]) -> DistanceStats {
+        let weighted: Vec<f64> = samples
+            .iter()
+            .filter(|(kind, _)| *kind != SampleKind::Edge)
+            .map(|&(_, d)| d)
+            .collect();
+        let max = samples.iter().fold(0.0f64, |m, &(_, d)| m.max(d));
+        DistanceStats {
+            max,
+            ..DistanceStats::from_distances(&weighted)
         }
     }
 
@@ -89,6 +107,16 @@ mod tests {
             (s.max, s.mean, s.rms, s.samples),
             (4.0, 3.5, 12.5f64.sqrt(), 2)
         );
+    }
+
+    #[test]
+    fn edge_samples_raise_the_max_only() {
+        let s = DistanceStats::from_samples(&[
+            (SampleKind::Vertex, 1.0),
+            (SampleKind::Edge, 5.0),
+            (SampleKind::Face, 3.0),
+        ]);
+        assert_eq!((s.max, s.mean, s.samples), (5.0, 2.0, 2));
     }
 
     #[test]

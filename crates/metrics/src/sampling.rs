@@ -7,6 +7,19 @@
 use curvlod_mesh::Mesh;
 use glam::DVec3;
 
+use crate::MetricsOptions;
+
+/// What a [`Sample`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleKind {
+    /// One of the mesh's vertices.
+    Vertex,
+    /// A point spread evenly along an edge.
+    Edge,
+    /// A random area-weighted point inside a triangle.
+    Face,
+}
+
 /// A point on a mesh's surface, with where it lies: a triangle and barycentric coordinates
 /// (`point = b0·a + b1·b + b2·c` over the triangle's corners), so that per-vertex values can be
 /// interpolated at it.
@@ -14,12 +27,12 @@ use glam::DVec3;
 pub struct Sample {
     /// The point, in model space.
     pub point: DVec3,
-    /// The index of the triangle it lies on.
+    /// The index of the triangle it lies on (for a vertex or an edge, one of those there).
     pub triangle: u32,
     /// Barycentric coordinates in that triangle (non-negative, summing to 1).
     pub barycentric: [f64; 3],
-    /// Whether the sample is one of the mesh's vertices rather than a random face point.
-    pub is_vertex: bool,
+    /// What kind of sample it is.
+    pub kind: SampleKind,
 }
 
 /// SplitMix64 (Steele, Lea, Flood, "Fast splittable pseudorandom number generators", OOPSLA
@@ -44,28 +57,20 @@ impl SplitMix64 {
     }
 }
 
-/// Samples `mesh`: first every vertex that a triangle references (in index order, when
-/// `include_vertices`), then `count` random points, each on a triangle chosen with probability
-/// proportional to its area and uniform inside it. The same mesh, count and seed give the same
-/// samples on every machine. A mesh without area gets no random points.
-pub fn sample_surface(mesh: &Mesh, count: usize, include_vertices: bool, seed: u64) -> Vec<Sample> {
-    let mut samples = Vec::with_capacity(
-        count
-            + if include_vertices {
-                mesh.vertex_count()
-            } else {
-                0
-            },
-    );
-    if include_vertices {
-        let mut seen = vec![false; mesh.vertex_count()];
+/// Samples `mesh` as `options` say, in this order: every vertex that a triangle references
+/// (by index, when `include_vertices`); `edge_samples` points spread over the edges by length,
+/// each edge getting its share evenly spaced (no randomness); then `samples` random points, each
+/// on a triangle chosen with probability proportional to its area and uniform inside it. The
+/// same mesh and options give the same samples on every machine. A mesh without area gets no
+/// random points.
+pub fn sample_surface(mesh: &Mesh, options: &MetricsOptions) -> Vec<Sample> {
+    let mut samples =
+        Vec::with_capacity(options.samples + options.edge_samples + mesh.vertex_count());
+    if options.include_vertices {
         let mut first = vec![None; mesh.vertex_count()];
         for (t, tri) in mesh.triangles().iter().enumerate() {
             for (corner, &v) in tri.iter().enumerate() {
-                if !seen[v as usize] {
-                    seen[v as usize] = true;
-                    first[v as usize] = Some((t as u32, corner));
-                }
+                first[v as usize].get_or_insert((t as u32, corner));
             }
         }
         for (v, at) in first.into_iter().enumerate() {
@@ -76,12 +81,58 @@ pub fn sample_surface(mesh: &Mesh, count: usize, include_vertices: bool, seed: u
                     point: mesh.positions()[v].as_dvec3(),
                     triangle,
                     barycentric,
-                    is_vertex: true,
+                    kind: SampleKind::Vertex,
                 });
             }
         }
     }
+    if options.edge_samples > 0 {
+        sample_edges(mesh, options.edge_samples, &mut samples);
+    }
+    sample_faces(mesh, options.samples, options.seed, &mut samples);
+    samples
+}
 
+fn sample_edges(mesh: &Mesh, count: usize, samples: &mut Vec<Sample>) {
+    let edges = mesh.topology().edges;
+    let length = |v: [u32; 2]| {
+        (mesh.positions()[v[0] as usize] - mesh.positions()[v[1] as usize]).length() as f64
+    };
+    let total: f64 = edges.iter().map(|e| length(e.v)).sum();
+    if total <= 0.0 || !total.is_finite() {
+        return;
+    }
+    for edge in &edges {
+        let n = (length(edge.v) / total * count as f64).round() as usize;
+        let t = edge.faces[0];
+        let tri = mesh.triangles()[t as usize];
+        let corner = |v: u32| {
+            tri.iter()
+                .position(|&c| c == v)
+                .expect("an edge's face holds its ends")
+        };
+        let (i, j) = (corner(edge.v[0]), corner(edge.v[1]));
+        let (a, b) = (
+            mesh.positions()[edge.v[0] as usize].as_dvec3(),
+            mesh.positions()[edge.v[1] as usize].as_dvec3(),
+        );
+        for k in 0..n {
+            // Midpoints of n equal parts: evenly spaced, and never a vertex (those come first).
+            let s = (k as f64 + 0.5) / n as f64;
+            let mut barycentric = [0.0; 3];
+            barycentric[i] = 1.0 - s;
+            barycentric[j] = s;
+            samples.push(Sample {
+                point: a.lerp(b, s),
+                triangle: t,
+                barycentric,
+                kind: SampleKind::Edge,
+            });
+        }
+    }
+}
+
+fn sample_faces(mesh: &Mesh, count: usize, seed: u64, samples: &mut Vec<Sample>) {
     let mut cumulative = Vec::with_capacity(mesh.triangle_count());
     let mut total = 0.0;
     for t in 0..mesh.triangle_count() {
@@ -89,7 +140,7 @@ pub fn sample_surface(mesh: &Mesh, count: usize, include_vertices: bool, seed: u
         cumulative.push(total);
     }
     if total <= 0.0 || !total.is_finite() {
-        return samples;
+        return;
     }
     let mut rng = SplitMix64(seed);
     for _ in 0..count {
@@ -108,10 +159,9 @@ pub fn sample_surface(mesh: &Mesh, count: usize, include_vertices: bool, seed: u
             point: a * barycentric[0] + b * barycentric[1] + c * barycentric[2],
             triangle: t as u32,
             barycentric,
-            is_vertex: false,
+            kind: SampleKind::Face,
         });
     }
-    samples
 }
 
 #[cfg(test)]
@@ -119,12 +169,22 @@ mod tests {
     use super::*;
     use curvlod_mesh::shapes;
 
+    fn faces_only(samples: usize, seed: u64) -> MetricsOptions {
+        MetricsOptions {
+            samples,
+            edge_samples: 0,
+            include_vertices: false,
+            seed,
+            ..MetricsOptions::default()
+        }
+    }
+
     #[test]
     fn the_same_seed_gives_the_same_samples_and_another_seed_others() {
         let m = shapes::icosphere(1.0, 2);
-        let a = sample_surface(&m, 500, false, 7);
-        assert_eq!(a, sample_surface(&m, 500, false, 7));
-        assert_ne!(a, sample_surface(&m, 500, false, 8));
+        let a = sample_surface(&m, &faces_only(500, 7));
+        assert_eq!(a, sample_surface(&m, &faces_only(500, 7)));
+        assert_ne!(a, sample_surface(&m, &faces_only(500, 8)));
     }
 
     #[test]
@@ -139,11 +199,48 @@ mod tests {
             vec![[0, 1, 2]],
         )
         .unwrap();
-        let s = sample_surface(&m, 3, true, 1);
+        let options = MetricsOptions {
+            include_vertices: true,
+            ..faces_only(3, 1)
+        };
+        let s = sample_surface(&m, &options);
         assert_eq!(s.len(), 6);
-        assert!(s[..3].iter().all(|s| s.is_vertex) && !s[3].is_vertex);
+        assert!(
+            s[..3].iter().all(|s| s.kind == SampleKind::Vertex) && s[3].kind == SampleKind::Face
+        );
         assert_eq!(s[1].point, DVec3::X);
         assert_eq!(s[1].barycentric, [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn edge_samples_spread_evenly_by_length() {
+        // A right triangle with legs 3 and 4: edges of 3, 4 and 5 get 3, 4 and 5 of 12 points.
+        let m = Mesh::from_triangles(
+            vec![glam::Vec3::ZERO, glam::Vec3::X * 3.0, glam::Vec3::Y * 4.0],
+            vec![[0, 1, 2]],
+        )
+        .unwrap();
+        let options = MetricsOptions {
+            edge_samples: 12,
+            ..faces_only(0, 1)
+        };
+        let s = sample_surface(&m, &options);
+        let along_x: Vec<f64> = s
+            .iter()
+            .filter(|s| s.point.y == 0.0)
+            .map(|s| s.point.x)
+            .collect();
+        assert_eq!(along_x.len(), 3);
+        for (x, expected) in along_x.iter().zip([0.5, 1.5, 2.5]) {
+            assert!((x - expected).abs() < 1e-12, "{along_x:?}");
+        }
+        assert_eq!(s.len(), 12);
+        assert!(s.iter().all(|s| s.kind == SampleKind::Edge));
+        let [a, b, c] = m.triangle_positions(0).map(|p| p.as_dvec3());
+        for x in &s {
+            let rebuilt = a * x.barycentric[0] + b * x.barycentric[1] + c * x.barycentric[2];
+            assert!((rebuilt - x.point).length() < 1e-12);
+        }
     }
 
     #[test]
@@ -161,7 +258,7 @@ mod tests {
             vec![[0, 1, 2], [3, 4, 5]],
         )
         .unwrap();
-        let s = sample_surface(&m, 40_000, false, 3);
+        let s = sample_surface(&m, &faces_only(40_000, 3));
         let on_second = s.iter().filter(|s| s.triangle == 1).count() as f64 / s.len() as f64;
         // Area share 3 / 3.5 ≈ 0.857; the binomial standard deviation is ≈ 0.0017.
         assert!((on_second - 3.0 / 3.5).abs() < 0.006, "{on_second}");
