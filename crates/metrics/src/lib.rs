@@ -23,6 +23,8 @@
 //! What this crate is not for: computing curvature (the fields come in as plain numbers, so
 //! this crate does not depend on `curvlod-curvature`), or reading meshes from files.
 
+#![warn(missing_docs)]
+
 mod curvature;
 mod distance;
 mod nearest;
