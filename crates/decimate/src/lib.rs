@@ -1,1 +1,327 @@
-//! curvlod-decimate (work in progress).
+//! Quadric-error edge-collapse simplification of a [`Mesh`], guided by per-vertex importance.
+//!
+//! What it implements:
+//!
+//! * Michael Garland and Paul S. Heckbert, *Surface Simplification Using Quadric Error
+//!   Metrics*, SIGGRAPH 1997: area-weighted plane quadrics, boundary constraint planes, optimal
+//!   placement by a 3×3 solve, a priority queue of edge collapses.
+//! * Hugues Hoppe, *New Quadric Metric for Simplifying Meshes with Appearance Attributes*,
+//!   IEEE Visualization 1999: attribute quadrics per wedge (normals, UVs, colours), so that
+//!   attributes follow the surface and seams stay seams.
+//! * The link condition of Dey, Edelsbrunner, Guha and Nekhayev, *Topology Preserving Edge
+//!   Contraction*, 1999, so that a manifold stays a manifold with its genus.
+//! * Vertex kinds and collapse rules as a table, an idea taken from meshoptimizer's simplifier
+//!   (Arseny Kapoulkine): see [`VertexKind`].
+//!
+//! Curvature enters as plain numbers: [`SimplifyOptions::importance`] holds a weight `w ≥ 0`
+//! per position and every collapse cost becomes `cost · (1 + λ·w)` with
+//! `λ = `[`SimplifyOptions::curvature_weight`]. This crate does not depend on the curvature
+//! crate; any per-vertex importance can drive it.
+//!
+//! Every run returns what it did ([`SimplifyReport`]) and the sequence of collapses
+//! ([`CollapseRecord`]), from which any coarser level can be rebuilt without simplifying again.
+//!
+//! What this crate is not for: reading or writing files, computing curvature, measuring
+//! distances between meshes.
+
+mod attributes;
+mod engine;
+mod kinds;
+mod quadric;
+mod queue;
+mod record;
+
+pub use kinds::VertexKind;
+pub use record::{Collapse, CollapseRecord};
+
+use curvlod_mesh::{Mesh, MeshError};
+use thiserror::Error;
+
+/// How many triangles to aim for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    /// A fraction of the input's triangles, in `[0, 1]` (rounded to the nearest count).
+    Ratio(f32),
+    /// An absolute triangle count.
+    Triangles(usize),
+}
+
+/// Relative weights of attribute deviations against geometric deviation.
+///
+/// Positions are measured in units of the bounding-box diagonal, so a weight `ω` makes an
+/// attribute error `e` cost as much as a geometric error of `ω·e` diagonals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttributeWeights {
+    /// Unit normals. Default 0.1: a normal turned by 0.01 rad (0.6°) costs like a 0.1 %
+    /// diagonal displacement, about the geometric error of a 10 % level on a scanned model, so
+    /// shading matters where the geometry is flat but does not dominate curved regions, where
+    /// smooth normals change with the geometry anyway.
+    pub normal: f32,
+    /// Texture coordinates. Default 1: one texel of a 1024² texture (0.001) costs like a 0.1 %
+    /// diagonal displacement.
+    pub uv: f32,
+    /// Linear RGBA colours. Default 0.25: one 8-bit step (0.004) costs like a 0.1 % diagonal
+    /// displacement.
+    pub color: f32,
+}
+
+impl Default for AttributeWeights {
+    fn default() -> Self {
+        AttributeWeights {
+            normal: 0.1,
+            uv: 1.0,
+            color: 0.25,
+        }
+    }
+}
+
+/// Options of [`simplify`]. Every field has a documented default (`SimplifyOptions::default()`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimplifyOptions {
+    /// Triangles to aim for. Default: `Target::Ratio(0.5)`. The run never goes below it; it
+    /// lands on it exactly unless every remaining collapse would overshoot (most remove two
+    /// triangles) or something else stops it first, and the report says which.
+    pub target: Target,
+    /// Stop collapsing where the error would exceed this, as a fraction of the bounding-box
+    /// diagonal (the error of a collapse is the root-mean-square distance of the merged vertex
+    /// to the original planes its quadric holds). Default: `None`, no bound.
+    pub max_error: Option<f32>,
+    /// Weight of the boundary constraint planes (perpendicular to the surface through every
+    /// boundary edge, weighted by the edge's squared length) relative to the surface planes.
+    /// Default 10: pulling a border inwards changes the silhouette, so it should cost more than
+    /// the same displacement across a surface; with 10, a border vertex moved by `d` costs
+    /// about as much as an interior vertex moved by `√10·d ≈ 3d`.
+    pub boundary_weight: f32,
+    /// Keep every boundary vertex where it is. Default false.
+    pub lock_border: bool,
+    /// Positions that must not move or disappear. Default: none.
+    pub locked_vertices: Vec<u32>,
+    /// Take normals, UVs and colours into account and keep them in the output. When false the
+    /// output carries positions only. Default true.
+    pub attributes: bool,
+    /// Attribute weights. Default: [`AttributeWeights::default`].
+    pub attribute_weights: AttributeWeights,
+    /// A collapse is refused if it turns any remaining face's normal by more than this many
+    /// degrees. Default 60: 90 would only catch outright flips; below 90 also refuses the
+    /// near-folds that a later collapse would complete, and 60 still lets collapses through on
+    /// regions curved by up to a right angle across two triangles.
+    pub max_normal_change_degrees: f32,
+    /// Optional minimum triangle quality `q = 4√3·area / Σ edge²` (1 for an equilateral
+    /// triangle): a collapse that would make a face worse than this and worse than it was is
+    /// refused. Default 0 (off; zero-area faces are refused regardless).
+    pub min_quality: f32,
+    /// λ in `cost · (1 + λ·w)`. Default 0: plain quadric error, bit for bit.
+    pub curvature_weight: f32,
+    /// Per-position importance `w ≥ 0` (for example from curvature), one per position of the
+    /// mesh; required when `curvature_weight > 0`. Default: empty.
+    pub importance: Vec<f32>,
+}
+
+impl Default for SimplifyOptions {
+    fn default() -> Self {
+        SimplifyOptions {
+            target: Target::Ratio(0.5),
+            max_error: None,
+            boundary_weight: 10.0,
+            lock_border: false,
+            locked_vertices: Vec::new(),
+            attributes: true,
+            attribute_weights: AttributeWeights::default(),
+            max_normal_change_degrees: 60.0,
+            min_quality: 0.0,
+            curvature_weight: 0.0,
+            importance: Vec::new(),
+        }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StopReason {
+    /// The target triangle count was reached exactly.
+    TargetReached,
+    /// Every remaining collapse would exceed [`SimplifyOptions::max_error`].
+    ErrorBound,
+    /// Every remaining collapse would remove more triangles than are left above the target
+    /// (typically one triangle above it with only two-triangle collapses left).
+    WouldOvershoot,
+    /// No valid collapse is left (topology, kinds, locks or flips forbid them all).
+    NothingCollapsible,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimplifyReport {
+    /// Triangles in the input (degenerate ones included).
+    pub input_triangles: usize,
+    /// The target the run aimed at.
+    pub target_triangles: usize,
+    /// Triangles in the output.
+    pub triangles: usize,
+    /// Collapses performed.
+    pub collapses: usize,
+    /// The largest collapse error, as a fraction of the bounding-box diagonal (see
+    /// [`SimplifyOptions::max_error`]).
+    pub max_error: f64,
+    /// Why it stopped.
+    pub stop: StopReason,
+}
+
+/// The output of [`simplify`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simplified {
+    /// The simplified mesh.
+    pub mesh: Mesh,
+    /// What the run did.
+    pub report: SimplifyReport,
+    /// Every collapse in order, for replaying coarser or intermediate levels.
+    pub record: CollapseRecord,
+}
+
+/// How far a run has got, for progress bars.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    /// Triangles now.
+    pub triangles: usize,
+    /// Triangles at the start.
+    pub input_triangles: usize,
+    /// The target.
+    pub target_triangles: usize,
+}
+
+/// What is wrong with the options given to [`simplify`].
+#[derive(Debug, Error, PartialEq)]
+pub enum DecimateError {
+    /// A numeric option is out of its range.
+    #[error("option {name} = {value} is out of range: {expected}")]
+    OutOfRange {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it should be.
+        expected: &'static str,
+    },
+    /// `curvature_weight > 0` without an importance per position.
+    #[error("curvature weight {lambda} needs one importance value per position ({positions}), got {len}")]
+    ImportanceLength {
+        /// The curvature weight.
+        lambda: f32,
+        /// Importance values given.
+        len: usize,
+        /// Positions in the mesh.
+        positions: usize,
+    },
+    /// An importance value is negative or not finite.
+    #[error("importance of position {index} is {value}; it must be finite and >= 0")]
+    BadImportance {
+        /// The position.
+        index: usize,
+        /// Its value.
+        value: f32,
+    },
+    /// A locked vertex does not exist.
+    #[error("locked vertex {index} is out of range ({positions} positions)")]
+    LockedOutOfRange {
+        /// The index given.
+        index: u32,
+        /// Positions in the mesh.
+        positions: usize,
+    },
+    /// The output could not be assembled (a bug: the simplifier broke a mesh invariant).
+    #[error("simplified mesh is invalid: {0}")]
+    Mesh(#[from] MeshError),
+}
+
+/// Simplifies `mesh` by quadric-error edge collapses until `options.target` (or the error bound)
+/// is reached. Never panics on dirty input: what cannot be collapsed safely stays.
+pub fn simplify(mesh: &Mesh, options: &SimplifyOptions) -> Result<Simplified, DecimateError> {
+    simplify_with_progress(mesh, options, &mut |_| {})
+}
+
+/// [`simplify`], calling `progress` now and then (every few thousand collapses).
+pub fn simplify_with_progress(
+    mesh: &Mesh,
+    options: &SimplifyOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Simplified, DecimateError> {
+    check_options(mesh, options)?;
+    engine::run::<queue::LazyHeap>(mesh, options, progress)
+}
+
+/// [`simplify`] with the `priority-queue` crate's indexed heap instead of the lazy heap, for
+/// the queue benchmark (temporary: the slower of the two goes once measured).
+#[doc(hidden)]
+pub fn simplify_with_indexed_queue(
+    mesh: &Mesh,
+    options: &SimplifyOptions,
+) -> Result<Simplified, DecimateError> {
+    check_options(mesh, options)?;
+    engine::run::<queue::Indexed>(mesh, options, &mut |_| {})
+}
+
+/// The target count for `target` on a mesh of `triangles` triangles.
+pub fn target_triangles(target: Target, triangles: usize) -> usize {
+    match target {
+        Target::Ratio(r) => ((r.clamp(0.0, 1.0) as f64) * triangles as f64).round() as usize,
+        Target::Triangles(n) => n,
+    }
+}
+
+fn check_options(mesh: &Mesh, o: &SimplifyOptions) -> Result<(), DecimateError> {
+    let range = |name, value: f32, ok: bool, expected| {
+        if ok {
+            Ok(())
+        } else {
+            Err(DecimateError::OutOfRange {
+                name,
+                value: value as f64,
+                expected,
+            })
+        }
+    };
+    if let Target::Ratio(r) = o.target {
+        range("ratio", r, (0.0..=1.0).contains(&r), "0 <= ratio <= 1")?;
+    }
+    if let Some(e) = o.max_error {
+        range("max_error", e, e >= 0.0, "a finite number >= 0")?;
+    }
+    let b = o.boundary_weight;
+    range("boundary_weight", b, b >= 0.0 && b.is_finite(), "finite, >= 0")?;
+    let a = o.max_normal_change_degrees;
+    range("max_normal_change_degrees", a, (0.0..=180.0).contains(&a), "0..=180")?;
+    let q = o.min_quality;
+    range("min_quality", q, (0.0..=1.0).contains(&q), "0..=1")?;
+    let l = o.curvature_weight;
+    range("curvature_weight", l, l >= 0.0 && l.is_finite(), "finite, >= 0")?;
+    let w = o.attribute_weights;
+    for (name, v) in [("normal weight", w.normal), ("uv weight", w.uv), ("color weight", w.color)] {
+        range(name, v, v >= 0.0 && v.is_finite(), "finite, >= 0")?;
+    }
+    if l > 0.0 && o.importance.len() != mesh.vertex_count() {
+        return Err(DecimateError::ImportanceLength {
+            lambda: l,
+            len: o.importance.len(),
+            positions: mesh.vertex_count(),
+        });
+    }
+    if let Some((index, &value)) = o
+        .importance
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+    {
+        return Err(DecimateError::BadImportance { index, value });
+    }
+    if let Some(&index) = o
+        .locked_vertices
+        .iter()
+        .find(|&&v| v as usize >= mesh.vertex_count())
+    {
+        return Err(DecimateError::LockedOutOfRange {
+            index,
+            positions: mesh.vertex_count(),
+        });
+    }
+    Ok(())
+}

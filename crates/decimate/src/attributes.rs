@@ -1,0 +1,139 @@
+//! Per-wedge attributes as flat channels, and assembling the output mesh.
+
+use curvlod_mesh::{Attributes, Mesh, MeshError, MeshParts, Vec2, Vec3, Vec4, VertexScalar};
+
+use crate::AttributeWeights;
+
+/// Which attribute arrays a mesh has, flattened into channels in this order: normal (3), each
+/// UV set (2), colour (4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Layout {
+    normals: bool,
+    uv_sets: usize,
+    colors: bool,
+}
+
+impl Layout {
+    pub(crate) fn of(attributes: &Attributes) -> Layout {
+        Layout {
+            normals: attributes.normals.is_some(),
+            uv_sets: attributes.uvs.len(),
+            colors: attributes.colors.is_some(),
+        }
+    }
+
+    /// Number of channels.
+    pub(crate) fn channels(&self) -> usize {
+        3 * self.normals as usize + 2 * self.uv_sets + 4 * self.colors as usize
+    }
+
+    /// The weight of every channel.
+    pub(crate) fn weights(&self, w: &AttributeWeights) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.channels());
+        if self.normals {
+            out.extend([w.normal as f64; 3]);
+        }
+        for _ in 0..self.uv_sets {
+            out.extend([w.uv as f64; 2]);
+        }
+        if self.colors {
+            out.extend([w.color as f64; 4]);
+        }
+        out
+    }
+
+    /// Wedge `w`'s channels.
+    pub(crate) fn gather(&self, a: &Attributes, w: usize, out: &mut [f64]) {
+        let mut i = 0;
+        if let Some(n) = &a.normals {
+            out[i..i + 3].copy_from_slice(&n[w].as_dvec3().to_array());
+            i += 3;
+        }
+        for uv in &a.uvs {
+            out[i..i + 2].copy_from_slice(&uv[w].as_dvec2().to_array());
+            i += 2;
+        }
+        if let Some(c) = &a.colors {
+            out[i..i + 4].copy_from_slice(&c[w].as_dvec4().to_array());
+        }
+    }
+
+    /// Sets wedge `w`'s channels from `v` (normals are renormalized).
+    pub(crate) fn scatter(&self, a: &mut Attributes, w: usize, v: &[f32]) {
+        let mut i = 0;
+        if let Some(n) = &mut a.normals {
+            n[w] = Vec3::new(v[0], v[1], v[2]).normalize_or(n[w]);
+            i += 3;
+        }
+        for uv in &mut a.uvs {
+            uv[w] = Vec2::new(v[i], v[i + 1]);
+            i += 2;
+        }
+        if let Some(c) = &mut a.colors {
+            c[w] = Vec4::new(v[i], v[i + 1], v[i + 2], v[i + 3]);
+        }
+    }
+}
+
+/// Builds the output mesh from the input and the surviving triangles: `faces` yields, for each
+/// kept input triangle, its index, its positions and its wedges (wedge indices are only read
+/// when `attributes` is given). Positions and wedges are renumbered in order of first use, so
+/// the output has nothing unreferenced; materials and per-position scalars follow.
+pub(crate) fn assemble(
+    mesh: &Mesh,
+    positions: &[Vec3],
+    attributes: Option<&Attributes>,
+    faces: impl Iterator<Item = (usize, [u32; 3], [u32; 3])>,
+) -> Result<Mesh, MeshError> {
+    const NONE: u32 = u32::MAX;
+    let mut pos_map = vec![NONE; mesh.vertex_count()];
+    let mut wedge_map = vec![NONE; if attributes.is_some() { mesh.wedge_count() } else { 0 }];
+    let mut kept_pos: Vec<u32> = Vec::new();
+    let mut kept_wedges: Vec<u32> = Vec::new();
+    let mut triangles = Vec::new();
+    let mut corners = Vec::new();
+    let mut materials = Vec::new();
+    for (f, t, c) in faces {
+        let t = t.map(|v| {
+            if pos_map[v as usize] == NONE {
+                pos_map[v as usize] = kept_pos.len() as u32;
+                kept_pos.push(v);
+            }
+            pos_map[v as usize]
+        });
+        triangles.push(t);
+        if attributes.is_some() {
+            corners.push(c.map(|w| {
+                if wedge_map[w as usize] == NONE {
+                    wedge_map[w as usize] = kept_wedges.len() as u32;
+                    kept_wedges.push(w);
+                }
+                wedge_map[w as usize]
+            }));
+        }
+        if !mesh.materials().is_empty() {
+            materials.push(mesh.material(f));
+        }
+    }
+    let wedge_positions = kept_wedges
+        .iter()
+        .map(|&w| pos_map[mesh.wedge_positions()[w as usize] as usize])
+        .collect();
+    let scalars = mesh
+        .scalars()
+        .iter()
+        .map(|s| VertexScalar {
+            name: s.name.clone(),
+            values: kept_pos.iter().map(|&v| s.values[v as usize]).collect(),
+        })
+        .collect();
+    Mesh::from_parts(MeshParts {
+        positions: kept_pos.iter().map(|&v| positions[v as usize]).collect(),
+        triangles,
+        wedge_positions,
+        corners,
+        attributes: attributes.map(|a| a.select(&kept_wedges)).unwrap_or_default(),
+        materials,
+        scalars,
+    })
+}

@@ -1,0 +1,95 @@
+//! Vertex kinds and the collapse rules between them, as data.
+//!
+//! The idea follows meshoptimizer's simplifier (Kapoulkine): classify every position once, then
+//! let a small table say which collapses may happen, instead of scattering conditions. A
+//! collapse `from → to` removes `from` and keeps `to`; the kept vertex keeps its kind, so every
+//! rule below preserves the kind of the surviving vertex.
+
+/// What a position is, topologically and with respect to attribute seams.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum VertexKind {
+    /// One closed fan of triangles, one wedge: collapses anywhere.
+    Manifold = 0,
+    /// One open fan with exactly two boundary edges, one wedge: moves only along its boundary.
+    Border = 1,
+    /// One closed fan split by an attribute (or material) seam into exactly two wedges, the
+    /// seam passing through two of its edges: moves only along the seam.
+    Seam = 2,
+    /// Anything else: several fans, non-manifold edges, more than two boundary edges, a border
+    /// that is also a seam, seam junctions. Stays where it is; others may collapse onto it when
+    /// the link condition allows.
+    Complex = 3,
+    /// Locked by the caller (a border under `lock_border`, or a listed vertex): never moves.
+    Locked = 4,
+}
+
+/// `CAN_COLLAPSE[from][to]`: whether a `from` vertex may be merged into a `to` vertex.
+/// Rows: the vertex that disappears. A manifold vertex may go anywhere; a border or seam vertex
+/// only onto a vertex that is on the same kind of curve (or pinned on it); complex and locked
+/// vertices never go.
+pub(crate) const CAN_COLLAPSE: [[bool; 5]; 5] = {
+    const T: bool = true;
+    const F: bool = false;
+    [
+        // to: Manifold Border Seam Complex Locked
+        [T, T, T, T, T], // Manifold
+        [F, T, F, T, T], // Border
+        [F, F, T, T, T], // Seam
+        [F, F, F, F, F], // Complex
+        [F, F, F, F, F], // Locked
+    ]
+};
+
+/// The kind of edge a moving vertex of each kind must travel along, if any: a border vertex
+/// only along a boundary edge (else it would cut across the hole or pull the outline inwards),
+/// a seam vertex only along a seam edge (else the seam would tear).
+pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 5] = [
+    None,
+    Some(EdgeKind::Boundary),
+    Some(EdgeKind::Seam),
+    None,
+    None,
+];
+
+/// The kinds of edge the rules care about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum EdgeKind {
+    /// Exactly one triangle.
+    Boundary,
+    /// Two triangles whose corners at the moving vertex have different wedges or materials.
+    Seam,
+}
+
+impl VertexKind {
+    /// Index into the rule tables.
+    pub(crate) fn index(self) -> usize {
+        self as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pinned_vertices_never_move_and_everything_may_land_on_them() {
+        for from in 0..5 {
+            assert!(!CAN_COLLAPSE[VertexKind::Locked.index()][from]);
+            assert!(!CAN_COLLAPSE[VertexKind::Complex.index()][from]);
+        }
+        for from in [VertexKind::Manifold, VertexKind::Border, VertexKind::Seam] {
+            assert!(CAN_COLLAPSE[from.index()][VertexKind::Locked.index()]);
+            assert!(CAN_COLLAPSE[from.index()][from.index()]);
+        }
+    }
+
+    #[test]
+    fn curve_vertices_stay_on_their_curve() {
+        let (b, s) = (VertexKind::Border.index(), VertexKind::Seam.index());
+        assert!(!CAN_COLLAPSE[b][VertexKind::Manifold.index()]);
+        assert!(!CAN_COLLAPSE[b][s] && !CAN_COLLAPSE[s][b]);
+        assert_eq!(REQUIRED_EDGE[b], Some(EdgeKind::Boundary));
+        assert_eq!(REQUIRED_EDGE[s], Some(EdgeKind::Seam));
+    }
+}

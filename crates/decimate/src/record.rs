@@ -1,0 +1,187 @@
+//! The collapse record: every collapse of a run, in order, so that any intermediate level can
+//! be rebuilt from the input without simplifying again.
+//!
+//! Replaying is a union-find over positions and wedges: collapse `i` sends position `removed`
+//! to `kept` (and each of its wedges to the kept vertex's matching wedge), moves `kept` and
+//! rewrites the kept wedges' attributes. A level is the input's triangles seen through those
+//! maps, minus the ones that became degenerate. Replaying `k` collapses costs `O(k + T)`; many
+//! levels in one pass ([`CollapseRecord::levels`]) cost `O(collapses + levels·T)`.
+
+use curvlod_mesh::{Attributes, Mesh, MeshError, Vec3};
+
+use crate::attributes::{assemble, Layout};
+
+/// One edge collapse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Collapse {
+    /// The position that disappears.
+    pub removed: u32,
+    /// The position it merges into.
+    pub kept: u32,
+    /// Where the kept position ends up.
+    pub position: Vec3,
+    /// Triangles left after this collapse.
+    pub triangles_after: u32,
+    /// The collapse error, as a fraction of the bounding-box diagonal.
+    pub error: f32,
+    /// End of this collapse's wedge pairs in the record's pair list.
+    pairs_end: u32,
+}
+
+/// The sequence of collapses of one run (see the module doc).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CollapseRecord {
+    input_triangles: usize,
+    attributes: bool,
+    channels: usize,
+    collapses: Vec<Collapse>,
+    /// `(removed wedge, kept wedge)` per pair.
+    pairs: Vec<[u32; 2]>,
+    /// The kept wedge's new attribute channels, `channels` per pair.
+    values: Vec<f32>,
+}
+
+impl CollapseRecord {
+    pub(crate) fn new(input_triangles: usize, attributes: bool, channels: usize) -> Self {
+        CollapseRecord {
+            input_triangles,
+            attributes,
+            channels,
+            ..Default::default()
+        }
+    }
+
+    /// Appends a collapse whose wedge pairs and values were pushed with [`Self::push_pair`].
+    pub(crate) fn push(
+        &mut self,
+        removed: u32,
+        kept: u32,
+        position: Vec3,
+        triangles_after: usize,
+        error: f32,
+    ) {
+        self.collapses.push(Collapse {
+            removed,
+            kept,
+            position,
+            triangles_after: triangles_after as u32,
+            error,
+            pairs_end: self.pairs.len() as u32,
+        });
+    }
+
+    /// Adds a wedge pair of the collapse about to be pushed.
+    pub(crate) fn push_pair(&mut self, removed: u32, kept: u32, values: &[f32]) {
+        self.pairs.push([removed, kept]);
+        self.values.extend_from_slice(values);
+    }
+
+    /// The collapses, in order.
+    pub fn collapses(&self) -> &[Collapse] {
+        &self.collapses
+    }
+
+    /// Triangles of the input the record was made from.
+    pub fn input_triangles(&self) -> usize {
+        self.input_triangles
+    }
+
+    /// The mesh after the longest prefix of collapses that leaves at least `triangles`
+    /// triangles. `mesh` must be the input of the run that made this record.
+    pub fn replay(&self, mesh: &Mesh, triangles: usize) -> Result<Mesh, MeshError> {
+        Ok(self.levels(mesh, &[triangles])?.remove(0))
+    }
+
+    /// [`Self::replay`] at several targets in one pass over the record; the meshes come back in
+    /// the order of `targets`.
+    pub fn levels(&self, mesh: &Mesh, targets: &[usize]) -> Result<Vec<Mesh>, MeshError> {
+        let mut order: Vec<usize> = (0..targets.len()).collect();
+        order.sort_by(|&a, &b| targets[b].cmp(&targets[a]));
+        let mut state = Replay::new(mesh, self.attributes);
+        let mut out: Vec<Option<Mesh>> = vec![None; targets.len()];
+        let mut next = 0;
+        for i in order {
+            while next < self.collapses.len()
+                && self.collapses[next].triangles_after as usize >= targets[i]
+            {
+                state.apply(self, next);
+                next += 1;
+            }
+            out[i] = Some(state.snapshot(mesh)?);
+        }
+        Ok(out.into_iter().flatten().collect())
+    }
+}
+
+/// Replay state: position and wedge parents, current positions and attributes.
+struct Replay {
+    parent: Vec<u32>,
+    wedge_parent: Vec<u32>,
+    positions: Vec<Vec3>,
+    attributes: Option<(Attributes, Layout)>,
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let up = parent[parent[x as usize] as usize];
+        parent[x as usize] = up;
+        x = up;
+    }
+    x
+}
+
+impl Replay {
+    fn new(mesh: &Mesh, attributes: bool) -> Replay {
+        let attributes = (attributes && !mesh.attributes().is_empty())
+            .then(|| (mesh.attributes().clone(), Layout::of(mesh.attributes())));
+        Replay {
+            parent: (0..mesh.vertex_count() as u32).collect(),
+            wedge_parent: if attributes.is_some() {
+                (0..mesh.wedge_count() as u32).collect()
+            } else {
+                Vec::new()
+            },
+            positions: mesh.positions().to_vec(),
+            attributes,
+        }
+    }
+
+    fn apply(&mut self, record: &CollapseRecord, i: usize) {
+        let c = &record.collapses[i];
+        self.parent[c.removed as usize] = c.kept;
+        self.positions[c.kept as usize] = c.position;
+        let start = if i == 0 { 0 } else { record.collapses[i - 1].pairs_end as usize };
+        if let Some((attrs, layout)) = &mut self.attributes {
+            for p in start..c.pairs_end as usize {
+                let [from, to] = record.pairs[p];
+                if from != to {
+                    self.wedge_parent[from as usize] = to;
+                }
+                let v = &record.values[p * record.channels..(p + 1) * record.channels];
+                layout.scatter(attrs, to as usize, v);
+            }
+        }
+    }
+
+    fn snapshot(&mut self, mesh: &Mesh) -> Result<Mesh, MeshError> {
+        let mut faces = Vec::with_capacity(mesh.triangle_count());
+        for (f, (t, c)) in mesh.triangles().iter().zip(mesh.corners()).enumerate() {
+            let t = t.map(|v| find(&mut self.parent, v));
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                continue;
+            }
+            let c = if self.attributes.is_some() {
+                c.map(|w| find(&mut self.wedge_parent, w))
+            } else {
+                *c
+            };
+            faces.push((f, t, c));
+        }
+        assemble(
+            mesh,
+            &self.positions,
+            self.attributes.as_ref().map(|(a, _)| a),
+            faces.into_iter(),
+        )
+    }
+}

@@ -1,0 +1,415 @@
+//! End-to-end properties of `simplify` on shapes generated in code.
+
+use curvlod_decimate::{simplify, SimplifyOptions, StopReason, Target};
+use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
+use proptest::prelude::*;
+
+fn to(n: usize) -> SimplifyOptions {
+    SimplifyOptions {
+        target: Target::Triangles(n),
+        ..SimplifyOptions::default()
+    }
+}
+
+fn is_manifold(m: &Mesh) -> bool {
+    let r = m.topology_report();
+    r.nonmanifold_edges == 0 && r.nonmanifold_vertices == 0 && r.misoriented_edges == 0
+}
+
+/// Every face of a star-shaped closed mesh around the origin faces away from it.
+fn faces_point_outward(m: &Mesh) -> bool {
+    (0..m.triangle_count()).all(|t| {
+        let [a, b, c] = m.triangle_positions(t);
+        m.face_cross(t).dot(((a + b + c) / 3.0).as_dvec3()) > 0.0
+    })
+}
+
+/// A sphere with a little radial noise, so that no two collapse costs tie.
+fn bumpy_sphere(subdivisions: u32, seed: u32) -> Mesh {
+    let s = shapes::icosphere(1.0, subdivisions);
+    let positions = s
+        .positions()
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            let h = (i as u32).wrapping_mul(2654435761).wrapping_add(seed.wrapping_mul(40503));
+            p * (1.0 + 0.02 * ((h >> 8) as f32 / (1u32 << 24) as f32 - 0.5))
+        })
+        .collect();
+    Mesh::from_triangles(positions, s.triangles().to_vec()).unwrap()
+}
+
+#[test]
+fn a_closed_sphere_reaches_the_target_exactly_and_stays_a_closed_genus_0_manifold() {
+    let m = bumpy_sphere(4, 1);
+    let out = simplify(&m, &to(500)).unwrap();
+    assert_eq!(out.report.triangles, 500);
+    assert_eq!(out.report.stop, StopReason::TargetReached);
+    let r = out.mesh.topology_report();
+    assert!(r.watertight && r.genus == Some(0), "{r:?}");
+    assert!(faces_point_outward(&out.mesh));
+    assert!(out.report.max_error > 0.0 && out.report.max_error < 0.05);
+}
+
+#[test]
+fn a_torus_keeps_its_genus() {
+    let m = shapes::torus(1.0, 0.3, 48, 24);
+    let out = simplify(&m, &to(120)).unwrap();
+    let r = out.mesh.topology_report();
+    assert!(r.watertight, "{r:?}");
+    assert_eq!(r.genus, Some(1));
+    assert_eq!(out.report.triangles, 120);
+}
+
+#[test]
+fn an_odd_target_on_a_closed_mesh_stops_one_above_and_says_why() {
+    let m = bumpy_sphere(3, 2);
+    let out = simplify(&m, &to(301)).unwrap();
+    assert_eq!(out.report.triangles, 302);
+    assert_eq!(out.report.stop, StopReason::WouldOvershoot);
+}
+
+#[test]
+fn a_flat_grid_decimates_to_two_triangles_on_its_plane() {
+    let m = shapes::grid(12, 9);
+    let out = simplify(&m, &to(2)).unwrap();
+    assert_eq!(out.report.triangles, 2);
+    let mut corners: Vec<[u32; 3]> = out
+        .mesh
+        .positions()
+        .iter()
+        .map(|p| p.to_array().map(f32::to_bits))
+        .collect();
+    corners.sort_unstable();
+    let mut expected: Vec<[u32; 3]> = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]
+        .iter()
+        .map(|&[x, y]| [x, y, 0f32].map(f32::to_bits))
+        .collect();
+    expected.sort_unstable();
+    assert_eq!(corners, expected);
+    assert!(out.report.max_error < 1e-9);
+}
+
+#[test]
+fn an_intermediate_flat_level_never_leaves_the_plane_or_flips() {
+    let m = shapes::grid(20, 20);
+    let out = simplify(&m, &to(60)).unwrap();
+    assert_eq!(out.report.triangles, 60);
+    assert!(out.mesh.positions().iter().all(|p| p.z == 0.0));
+    assert!((0..60).all(|t| out.mesh.face_cross(t).z > 0.0));
+    assert!((out.mesh.area() - 1.0).abs() < 1e-6, "the outline moved");
+}
+
+/// A grid with a few squares cut out: an outer border and holes.
+fn grid_with_holes() -> Mesh {
+    let g = shapes::grid(24, 24);
+    let keep: Vec<[u32; 3]> = g
+        .triangles()
+        .iter()
+        .enumerate()
+        .filter(|(t, _)| {
+            let (i, j) = ((t / 2) % 24, (t / 2) / 24);
+            !((5..8).contains(&i) && (5..8).contains(&j)) && !((15..17).contains(&i) && (12..19).contains(&j))
+        })
+        .map(|(_, &t)| t)
+        .collect();
+    // A gentle bump so that interior collapses have a cost.
+    let positions = g
+        .positions()
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, 0.1 * (3.0 * p.x).sin() * (2.0 * p.y).cos()))
+        .collect();
+    Mesh::from_triangles(positions, keep).unwrap()
+}
+
+#[test]
+fn lock_border_keeps_every_boundary_vertex() {
+    let m = grid_with_holes();
+    let before = m.topology();
+    let boundary: Vec<Vec3> = before
+        .edges
+        .iter()
+        .filter(|e| e.faces.len() == 1)
+        .flat_map(|e| e.v)
+        .map(|v| m.positions()[v as usize])
+        .collect();
+    let out = simplify(
+        &m,
+        &SimplifyOptions {
+            lock_border: true,
+            ..to(150)
+        },
+    )
+    .unwrap();
+    for p in &boundary {
+        assert!(out.mesh.positions().contains(p), "boundary vertex {p} is gone");
+    }
+    assert!(out.report.triangles < m.triangle_count() / 2);
+    assert!(is_manifold(&out.mesh));
+}
+
+#[test]
+fn holes_stay_open_without_locking() {
+    let m = grid_with_holes();
+    let loops = m.topology_report().boundary_loops;
+    let out = simplify(&m, &to(100)).unwrap();
+    let r = out.mesh.topology_report();
+    assert_eq!(r.boundary_loops, loops);
+    assert!(is_manifold(&out.mesh));
+    assert_eq!(out.report.triangles, 100);
+}
+
+/// A cube whose six faces are separate UV charts (chart `i` has u in `[i, i + 1]`): every cube
+/// edge is a seam, positions are welded.
+fn cube_with_uv_seams(n: usize) -> Mesh {
+    let mut b = MeshBuilder::new();
+    let mut uvs = Vec::new();
+    let frames = [
+        (Vec3::X, Vec3::Y, Vec3::Z),
+        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+        (Vec3::Y, Vec3::Z, Vec3::X),
+        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+        (Vec3::Z, Vec3::X, Vec3::Y),
+        (Vec3::NEG_Z, Vec3::Y, Vec3::X),
+    ];
+    for (chart, (normal, u, v)) in frames.into_iter().enumerate() {
+        let base = b.vertex_count() as u32;
+        for j in 0..=n {
+            for i in 0..=n {
+                let (s, t) = (i as f32 / n as f32, j as f32 / n as f32);
+                b.add_vertex(normal * 0.5 + u * (s - 0.5) + v * (t - 0.5));
+                uvs.push(Vec2::new(chart as f32 + 0.05 + 0.9 * s, 0.05 + 0.9 * t));
+            }
+        }
+        let id = |i: usize, j: usize| base + (j * (n + 1) + i) as u32;
+        for j in 0..n {
+            for i in 0..n {
+                b.add_triangle([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                b.add_triangle([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+    }
+    b.add_uv_set(uvs);
+    b.build().unwrap()
+}
+
+#[test]
+fn uv_seams_stay_seams_and_charts_do_not_mix() {
+    let m = cube_with_uv_seams(6);
+    assert!(m.topology_report().watertight);
+    let out = simplify(&m, &to(12)).unwrap();
+    let o = &out.mesh;
+    assert!(o.topology_report().watertight);
+    assert_eq!(out.report.triangles, 12, "{:?}", out.report);
+    let uv = &o.attributes().uvs[0];
+    for c in o.corners() {
+        let charts = c.map(|w| uv[w as usize].x.floor() as i32);
+        assert!(charts[0] == charts[1] && charts[1] == charts[2], "{charts:?}");
+    }
+    // Each chart keeps its square: every wedge still sits on its chart's UV frame.
+    for (w, &p) in o.wedge_positions().iter().enumerate() {
+        let p = o.positions()[p as usize];
+        assert!(p.abs().max_element() > 0.499, "{p} left the cube's surface");
+        assert!((0.04..=0.96).contains(&uv[w].y), "{}", uv[w]);
+    }
+    // 8 corners, each with three wedges (three charts).
+    assert_eq!(o.vertex_count(), 8);
+    assert_eq!(o.wedge_count(), 24);
+}
+
+#[test]
+fn without_attributes_the_cube_collapses_across_its_charts() {
+    let m = cube_with_uv_seams(6);
+    let out = simplify(
+        &m,
+        &SimplifyOptions {
+            attributes: false,
+            ..to(12)
+        },
+    )
+    .unwrap();
+    assert!(out.mesh.attributes().is_empty());
+    assert_eq!(out.mesh.triangle_count(), 12);
+}
+
+#[test]
+fn normals_follow_the_surface() {
+    let s = bumpy_sphere(4, 3);
+    let mut b = MeshBuilder::new();
+    b.add_vertices(s.positions());
+    b.set_normals(s.vertex_normals());
+    for &t in s.triangles() {
+        b.add_triangle(t);
+    }
+    let m = b.build().unwrap();
+    let out = simplify(&m, &to(400)).unwrap();
+    let o = &out.mesh;
+    let normals = o.attributes().normals.as_ref().unwrap();
+    for (w, &p) in o.wedge_positions().iter().enumerate() {
+        let radial = o.positions()[p as usize].normalize();
+        assert!(normals[w].dot(radial) > 0.9);
+        assert!((normals[w].length() - 1.0).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn the_same_input_gives_the_same_output() {
+    let m = bumpy_sphere(4, 4);
+    let a = simplify(&m, &to(700)).unwrap();
+    let b = simplify(&m, &to(700)).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn zero_curvature_weight_is_plain_qem_exactly_and_a_positive_one_protects_important_vertices() {
+    let m = bumpy_sphere(4, 5);
+    let importance: Vec<f32> = m
+        .positions()
+        .iter()
+        .map(|p| if p.z > 0.0 { 1.0 } else { 0.0 })
+        .collect();
+    let plain = simplify(&m, &to(600)).unwrap();
+    let zero = simplify(
+        &m,
+        &SimplifyOptions {
+            importance: importance.clone(),
+            curvature_weight: 0.0,
+            ..to(600)
+        },
+    )
+    .unwrap();
+    assert_eq!(plain, zero);
+    let weighted = simplify(
+        &m,
+        &SimplifyOptions {
+            importance,
+            curvature_weight: 20.0,
+            ..to(600)
+        },
+    )
+    .unwrap();
+    let upper = |m: &Mesh| m.positions().iter().filter(|p| p.z > 0.0).count();
+    assert!(upper(&weighted.mesh) > upper(&plain.mesh) + 50);
+}
+
+#[test]
+fn an_error_bound_stops_the_run_and_is_respected() {
+    let m = bumpy_sphere(4, 6);
+    let out = simplify(
+        &m,
+        &SimplifyOptions {
+            max_error: Some(0.002),
+            ..to(0)
+        },
+    )
+    .unwrap();
+    assert_eq!(out.report.stop, StopReason::ErrorBound);
+    assert!(out.report.max_error <= 0.002);
+    assert!(out.report.triangles < m.triangle_count() && out.report.triangles > 20);
+    assert!(out.record.collapses().iter().all(|c| c.error <= 0.002));
+}
+
+#[test]
+fn a_tetrahedron_cannot_collapse() {
+    let m = shapes::icosphere(1.0, 0);
+    let tet = Mesh::from_triangles(
+        vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+        vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+    )
+    .unwrap();
+    let out = simplify(&tet, &to(0)).unwrap();
+    assert_eq!(out.report.triangles, 4);
+    assert_eq!(out.report.stop, StopReason::NothingCollapsible);
+    let ico = simplify(&m, &to(0)).unwrap();
+    assert!(ico.mesh.topology_report().watertight);
+    assert!(ico.report.triangles >= 4);
+}
+
+#[test]
+fn replaying_the_whole_record_gives_the_output_and_levels_come_from_one_run() {
+    let m = cube_with_uv_seams(8);
+    let out = simplify(&m, &to(24)).unwrap();
+    assert_eq!(out.record.replay(&m, out.report.triangles).unwrap(), out.mesh);
+    let targets = [600, 100, 300];
+    let levels = out.record.levels(&m, &targets).unwrap();
+    for (level, &t) in levels.iter().zip(&targets) {
+        assert!(level.triangle_count() >= t && level.triangle_count() <= t + 1);
+        assert!(level.topology_report().watertight);
+    }
+    let direct = simplify(&m, &to(300)).unwrap();
+    assert_eq!(levels[2], direct.mesh, "a prefix of the run is the run to that target");
+}
+
+#[test]
+fn a_ratio_target_rounds_to_the_nearest_count() {
+    let m = bumpy_sphere(3, 7);
+    let out = simplify(
+        &m,
+        &SimplifyOptions {
+            target: Target::Ratio(0.25),
+            ..SimplifyOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(out.report.target_triangles, 320);
+    assert_eq!(out.report.triangles, 320);
+}
+
+#[test]
+fn bad_options_are_errors() {
+    let m = shapes::icosphere(1.0, 1);
+    for o in [
+        SimplifyOptions {
+            target: Target::Ratio(1.5),
+            ..Default::default()
+        },
+        SimplifyOptions {
+            curvature_weight: 1.0,
+            ..Default::default()
+        },
+        SimplifyOptions {
+            locked_vertices: vec![1000],
+            ..Default::default()
+        },
+        SimplifyOptions {
+            max_error: Some(f32::NAN),
+            ..Default::default()
+        },
+    ] {
+        assert!(simplify(&m, &o).is_err());
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn manifold_in_manifold_out(seed in 0u32..10_000, target in 4usize..1200) {
+        let m = bumpy_sphere(3, seed);
+        let out = simplify(&m, &to(target)).unwrap();
+        let r = out.mesh.topology_report();
+        prop_assert!(r.watertight && r.genus == Some(0), "{:?}", r);
+        prop_assert!(faces_point_outward(&out.mesh));
+        prop_assert!(out.report.triangles >= target.min(m.triangle_count()));
+        prop_assert!(out.report.stop == StopReason::TargetReached || out.report.triangles <= target + 1
+            || out.report.stop == StopReason::NothingCollapsible);
+    }
+
+    #[test]
+    fn dirty_soup_never_panics_and_stays_valid(
+        points in prop::collection::vec((0u8..6, 0u8..6, 0u8..3), 3..40),
+        faces in prop::collection::vec((0usize..40, 0usize..40, 0usize..40), 1..120),
+        ratio in 0.0f32..1.0,
+    ) {
+        let positions: Vec<Vec3> = points.iter().map(|&(x, y, z)| Vec3::new(x as f32, y as f32, z as f32 * 0.5)).collect();
+        let n = positions.len();
+        let triangles: Vec<[u32; 3]> = faces.iter().map(|&(a, b, c)| [(a % n) as u32, (b % n) as u32, (c % n) as u32]).collect();
+        let m = Mesh::from_triangles(positions, triangles).unwrap();
+        let before = m.topology_report();
+        let out = simplify(&m, &SimplifyOptions { target: Target::Ratio(ratio), ..Default::default() }).unwrap();
+        let after = out.mesh.topology_report();
+        prop_assert!(out.report.triangles <= m.triangle_count());
+        prop_assert!(after.nonmanifold_edges <= before.nonmanifold_edges + before.duplicate_faces);
+        prop_assert_eq!(out.record.replay(&m, out.report.triangles).unwrap(), out.mesh);
+    }
+}
