@@ -13,7 +13,8 @@
 //!   simplified mesh's at its nearest point (area-weighted mean, a percentile, the max);
 //! * [`CurvaturePreservation`]: two per-vertex fields (a curvature or any scalar) compared at
 //!   matching points, each interpolated in its own mesh;
-//! * [`TriangleQuality`]: smallest angles and the share of slivers (no second mesh needed).
+//! * [`TriangleQuality`]: smallest angles and the share of slivers (no second mesh needed);
+//! * [`render`]: a small software rasterizer, so that results can be looked at side by side.
 //!
 //! Start with [`Comparison::new`], or [`compare`] for everything at once.
 //!
@@ -30,6 +31,7 @@ mod distance;
 mod nearest;
 mod normals;
 mod quality;
+pub mod render;
 mod sampling;
 
 use curvlod_mesh::Mesh;
