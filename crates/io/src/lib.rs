@@ -1,1 +1,148 @@
-//! curvlod-io (work in progress).
+//! Mesh readers and writers for curvlod.
+//!
+//! Every reader returns a [`Model`]: the whole file as one analysis [`Mesh`] (welded positions,
+//! triangles, wedges with the file's own attributes, per-triangle materials), the materials the
+//! file names, and for glTF the kept [`Scene`] (nodes, meshes, materials, textures, samplers,
+//! images) so that it can be written back with LOD nodes added.
+//!
+//! | format | read | write |
+//! | --- | --- | --- |
+//! | OBJ (+ .mtl) | [`read`] via tobj | [`write_obj`] |
+//! | PLY ascii, binary LE/BE, `tristrips` | [`read`], hand-written | [`write_ply`] (binary LE) |
+//! | STL ascii and binary | [`read`] | — |
+//! | OFF, COFF, NOFF | [`read`] | — |
+//! | glTF 2.0 `.gltf` / `.glb` | [`read`] via gltf | [`write_glb`] |
+//!
+//! Every error is an [`Error`] that names the file, where in it (a line for text, a byte offset
+//! or an element for binary data) and what is wrong. No input makes a reader panic.
+//!
+//! All output goes through [`write_atomic`] (a temporary file in the same directory, renamed
+//! into place), and [`same_file`] tells a caller whether an output would overwrite the input.
+//!
+//! What this crate is not for: mesh algorithms (those take a [`Mesh`] and never see a file),
+//! decoding compressed glTF (Draco, meshopt), or texture decoding (images stay encoded bytes).
+
+mod error;
+mod gltf_read;
+mod gltf_write;
+mod model;
+mod obj;
+mod off;
+mod ply;
+mod scene;
+mod stl;
+mod text;
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+pub use curvlod_mesh::Mesh;
+pub use error::{Error, ErrorKind, Location};
+pub use gltf_write::{glb_bytes, write_glb};
+pub use model::{Format, Material, Model, ObjGroup, PlyEncoding};
+pub use obj::write_obj;
+pub use ply::write_ply;
+pub use scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform, NO_MATERIAL};
+
+/// Reads a mesh file, choosing the reader by the file extension (case-insensitive): `obj`,
+/// `ply`, `stl`, `off`, `gltf`, `glb`. The content is checked too: a PNG renamed `.ply` is an
+/// error that says so, and an STL is told ascii or binary by its content, not its name.
+pub fn read(path: impl AsRef<Path>) -> Result<Model, Error> {
+    let path = path.as_ref();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let known = ["obj", "ply", "stl", "off", "gltf", "glb"];
+    if !known.contains(&ext.as_str()) {
+        return Err(Error::new(path, None, ErrorKind::UnknownExtension(ext)));
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::new(path, None, ErrorKind::Io(e)))?;
+    if bytes.is_empty() {
+        return Err(Error::new(path, None, ErrorKind::Empty));
+    }
+    let model = match ext.as_str() {
+        "obj" => obj::read(path, &bytes)?,
+        "ply" => ply::read(path, &bytes)?,
+        "stl" => stl::read(path, &bytes)?,
+        "off" => off::read(path, &bytes)?,
+        _ => gltf_read::read(path, &bytes)?,
+    };
+    if model.mesh.triangle_count() == 0 {
+        return Err(Error::new(path, None, ErrorKind::NoTriangles));
+    }
+    Ok(model)
+}
+
+/// Writes a file atomically: `write` fills a temporary file in the same directory, which is
+/// renamed over `path` only when everything succeeded, so a failed or interrupted write never
+/// leaves a half-written file (or a damaged previous version) behind.
+pub fn write_atomic(
+    path: impl AsRef<Path>,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let path = path.as_ref();
+    let fail = |e: std::io::Error| Error::new(path, None, ErrorKind::Io(e));
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let temp = tempfile::NamedTempFile::new_in(dir).map_err(fail)?;
+    let mut out = BufWriter::new(temp.reopen().map_err(fail)?);
+    write(&mut out).map_err(fail)?;
+    out.flush().map_err(fail)?;
+    drop(out);
+    temp.persist(path).map_err(|e| fail(e.error))?;
+    Ok(())
+}
+
+/// True when `a` and `b` name the same existing file (through links, `..` or another
+/// spelling); false when either does not exist. The CLI uses it to refuse to overwrite its input.
+pub fn same_file(a: impl AsRef<Path>, b: impl AsRef<Path>) -> bool {
+    let (Ok(ma), Ok(mb)) = (std::fs::metadata(a.as_ref()), std::fs::metadata(b.as_ref())) else {
+        return false;
+    };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        ma.dev() == mb.dev() && ma.ino() == mb.ino()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (ma, mb);
+        match (a.as_ref().canonicalize(), b.as_ref().canonicalize()) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_file_sees_through_another_spelling() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.obj");
+        std::fs::write(&a, "v 0 0 0\n").unwrap();
+        let b = dir.path().join(".").join("a.obj");
+        assert!(same_file(&a, &b));
+        assert!(!same_file(&a, dir.path().join("missing.obj")));
+    }
+
+    #[test]
+    fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.txt");
+        write_atomic(&p, |w| w.write_all(b"one")).unwrap();
+        write_atomic(&p, |w| w.write_all(b"two")).unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        let failed = write_atomic(&p, |_| Err(std::io::Error::other("boom")));
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}
