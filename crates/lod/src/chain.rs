@@ -1,0 +1,227 @@
+//! One decimation run, many levels.
+
+use std::time::Instant;
+
+use curvlod_decimate::{simplify_with_progress, Progress, SimplifyOptions, SimplifyReport, Target};
+use curvlod_mesh::Mesh;
+use curvlod_metrics::{Comparison, DistanceStats, MetricsOptions};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::{Coverage, LodError};
+
+/// Which levels to make.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Levels {
+    /// Fractions of the input's triangles, each in `(0, 1]`; 1 is the input itself.
+    Ratios(Vec<f32>),
+    /// Bounds on the decimator's collapse error (relative to the bounding-box diagonal, see
+    /// `SimplifyOptions::max_error`), each `>= 0`; 0 keeps only the collapses that cost
+    /// nothing (inside flat regions). Each level is the
+    /// longest prefix of collapses whose errors all stay under its bound. The measured
+    /// Hausdorff distance of the level is reported beside it: it is usually larger, since
+    /// the collapse error is an RMS over planes.
+    MaxErrors(Vec<f32>),
+}
+
+impl Default for Levels {
+    /// Five levels, halving the triangles each time.
+    fn default() -> Levels {
+        Levels::Ratios(vec![1.0, 0.5, 0.25, 0.125, 0.0625])
+    }
+}
+
+/// Options of [`LodChain::build`].
+#[derive(Clone, Debug, Default)]
+pub struct LodOptions {
+    /// The levels. Default: ratios 1, 1/2, 1/4, 1/8, 1/16.
+    pub levels: Levels,
+    /// The decimator's options; `target` and `max_error` are set by the chain. Default: the
+    /// decimator's defaults (plain quadric error unless `curvature_weight` and `importance`
+    /// are set).
+    pub simplify: SimplifyOptions,
+    /// How levels are measured. Default: `MetricsOptions::default()`.
+    pub metrics: MetricsOptions,
+    /// How errors become screen-coverage hints. Default: `Coverage::default()`.
+    pub coverage: Coverage,
+}
+
+/// One level of a chain.
+#[derive(Clone, Debug)]
+pub struct LodLevel {
+    /// The level's mesh.
+    pub mesh: Mesh,
+    /// The triangle count the level aimed at.
+    pub target_triangles: usize,
+    /// The largest collapse error that went into the level (relative to the diagonal).
+    pub collapse_error: f64,
+    /// Measured distance to the input, symmetric, relative to the input's bounding-box
+    /// diagonal (max = Hausdorff). Zero for the input itself.
+    pub error: DistanceStats,
+    /// The `MSFT_screencoverage` threshold below which the next level takes over.
+    pub coverage: f32,
+    /// Seconds spent measuring this level.
+    pub measure_seconds: f64,
+}
+
+/// A summary of a level, for reports and `--json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct LevelSummary {
+    /// Triangles.
+    pub triangles: usize,
+    /// The target.
+    pub target_triangles: usize,
+    /// Symmetric Hausdorff distance / diagonal.
+    pub hausdorff: f64,
+    /// Symmetric RMS distance / diagonal.
+    pub rms: f64,
+    /// Symmetric mean distance / diagonal.
+    pub mean: f64,
+    /// Largest collapse error / diagonal.
+    pub collapse_error: f64,
+    /// Screen-coverage threshold.
+    pub coverage: f32,
+}
+
+/// A chain of levels, finest first, from one decimation run.
+#[derive(Clone, Debug)]
+pub struct LodChain {
+    /// The levels, finest first.
+    pub levels: Vec<LodLevel>,
+    /// What the single decimation run (down to the coarsest level) did.
+    pub report: SimplifyReport,
+    /// Seconds in the decimation run.
+    pub simplify_seconds: f64,
+    /// Seconds rebuilding the levels from the collapse record.
+    pub replay_seconds: f64,
+}
+
+impl LodChain {
+    /// Decimates `mesh` once down to the coarsest level, rebuilds the others from the collapse
+    /// record, and measures every level against `mesh`. `progress` sees the decimation run.
+    pub fn build(
+        mesh: &Mesh,
+        options: &LodOptions,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<LodChain, LodError> {
+        let n = mesh.triangle_count();
+        let mut simplify = options.simplify.clone();
+        simplify.max_error = None;
+        match &options.levels {
+            Levels::Ratios(r) => {
+                check(r, |x| x > 0.0 && x <= 1.0, "ratios must be in (0, 1]")?;
+                let lowest = r.iter().copied().fold(f32::INFINITY, f32::min);
+                simplify.target = Target::Ratio(lowest);
+            }
+            Levels::MaxErrors(e) => {
+                check(e, |x| x >= 0.0, "max errors must be >= 0")?;
+                let highest = e.iter().copied().fold(0.0, f32::max);
+                simplify.target = Target::Triangles(0);
+                simplify.max_error = Some(highest);
+            }
+        }
+        let start = Instant::now();
+        let run = simplify_with_progress(mesh, &simplify, progress)?;
+        let simplify_seconds = start.elapsed().as_secs_f64();
+
+        // Targets in triangles, and the collapse error each level's prefix reaches.
+        let collapses = run.record.collapses();
+        let mut running_max = Vec::with_capacity(collapses.len());
+        let mut m = 0.0f32;
+        for c in collapses {
+            m = m.max(c.error);
+            running_max.push(m);
+        }
+        let targets: Vec<usize> = match &options.levels {
+            Levels::Ratios(r) => r
+                .iter()
+                .map(|&x| curvlod_decimate::target_triangles(Target::Ratio(x), n))
+                .collect(),
+            Levels::MaxErrors(e) => e
+                .iter()
+                .map(|&bound| {
+                    let prefix = running_max.partition_point(|&m| m <= bound);
+                    match prefix {
+                        0 => n,
+                        k => collapses[k - 1].triangles_after as usize,
+                    }
+                })
+                .collect(),
+        };
+        let start = Instant::now();
+        let meshes = run.record.levels(mesh, &targets)?;
+        let replay_seconds = start.elapsed().as_secs_f64();
+        let collapse_error = |triangles: usize| {
+            let prefix = collapses.partition_point(|c| c.triangles_after as usize >= triangles);
+            if prefix == 0 {
+                0.0
+            } else {
+                running_max[prefix - 1] as f64
+            }
+        };
+
+        let mut levels: Vec<LodLevel> = meshes
+            .into_par_iter()
+            .zip(targets)
+            .map(|(level, target)| {
+                let start = Instant::now();
+                // A level that asks for every triangle is the input itself, untouched (a
+                // replay would drop unreferenced vertices), and measures zero.
+                let exact = target >= n;
+                let level = if exact { mesh.clone() } else { level };
+                let error = if exact {
+                    DistanceStats::default()
+                } else {
+                    Comparison::new(mesh, &level, &options.metrics)?
+                        .distances()
+                        .symmetric_relative()
+                };
+                Ok(LodLevel {
+                    collapse_error: collapse_error(level.triangle_count()),
+                    mesh: level,
+                    target_triangles: target,
+                    error,
+                    coverage: 0.0,
+                    measure_seconds: start.elapsed().as_secs_f64(),
+                })
+            })
+            .collect::<Result<_, LodError>>()?;
+        levels.sort_by(|a, b| b.mesh.triangle_count().cmp(&a.mesh.triangle_count()));
+        let errors: Vec<f64> = levels.iter().map(|l| l.error.max).collect();
+        for (level, c) in levels.iter_mut().zip(options.coverage.thresholds(&errors)) {
+            level.coverage = c;
+        }
+        Ok(LodChain {
+            levels,
+            report: run.report,
+            simplify_seconds,
+            replay_seconds,
+        })
+    }
+
+    /// One summary per level, finest first.
+    pub fn summaries(&self) -> Vec<LevelSummary> {
+        self.levels
+            .iter()
+            .map(|l| LevelSummary {
+                triangles: l.mesh.triangle_count(),
+                target_triangles: l.target_triangles,
+                hausdorff: l.error.max,
+                rms: l.error.rms,
+                mean: l.error.mean,
+                collapse_error: l.collapse_error,
+                coverage: l.coverage,
+            })
+            .collect()
+    }
+}
+
+fn check(values: &[f32], ok: impl Fn(f32) -> bool, what: &str) -> Result<(), LodError> {
+    if values.is_empty() {
+        return Err(LodError::Levels("no levels given".into()));
+    }
+    match values.iter().find(|&&x| !x.is_finite() || !ok(x)) {
+        Some(x) => Err(LodError::Levels(format!("{what}, got {x}"))),
+        None => Ok(()),
+    }
+}
