@@ -1,0 +1,356 @@
+//! The sparse octree voxelization (paper section 4, step 1) and one surface point per marked
+//! cell.
+//!
+//! Coordinates here are *cell units of the finest depth* `D`: the root cell is
+//! `[0, 2^D]³`, the normalized model's `[0, 1]` maps to `[0.5, 2^D − 0.5]`, so that the root
+//! spans `[−h/2, 1 + h/2]` in model units with `h = 1 / (2^D − 1)` (CURVATURE.md, "Grid").
+//! Cell boundaries are integers, so clipping against a cell uses exact planes.
+//!
+//! The octree is built per triangle, top-down: a triangle starts at the deepest cell that
+//! holds its whole bounding box and descends only into the children it overlaps (exact
+//! separating-axis test, Akenine-Möller 2001), so only marked cells are ever subdivided.
+//! The overlapped finest cells, sorted by Morton code, then *are* the octree: the cells of a
+//! coarser depth `d` are the runs of equal `code >> 3(D − d)`.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Where the point of a marked cell sits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PointPlacement {
+    /// The area-weighted centroid of the surface inside the cell (the clip polygons of all
+    /// triangles with that cell). On the surface, and the same whatever the triangulation.
+    #[default]
+    Surface,
+    /// The cell centre, as in the paper. Adds a noise floor of about 0.39·h/R that depends
+    /// on the surface's orientation (CURVATURE.md, "Points in L").
+    Centers,
+}
+
+/// A surface piece smaller than this (in finest-cell face areas) is a touch, not an overlap:
+/// the separating-axis test counts a triangle that meets a cell in an edge or a corner, and
+/// rounding can give such a touch a width of a few ulps. Real pieces of a mesh whose
+/// triangles are at least 1e-6 cells wide are many orders larger.
+const MIN_PIECE_AREA: f64 = 1e-12;
+
+/// The marked cells of one depth and their points.
+#[derive(Clone, Debug)]
+pub(crate) struct Level {
+    /// The depth (the root is depth 0).
+    pub depth: u32,
+    /// Cell coordinates at this depth, in Morton order.
+    pub cells: Vec<[u32; 3]>,
+    /// One point per cell, in cell units of this depth (cell `i` spans `[i, i + 1]`).
+    pub points: Vec<DVec3>,
+}
+
+/// Spreads the low 21 bits of `v` to every third bit.
+fn spread(v: u32) -> u64 {
+    let mut x = v as u64 & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x1f00000000ffff;
+    x = (x | (x << 16)) & 0x1f0000ff0000ff;
+    x = (x | (x << 8)) & 0x100f00f00f00f00f;
+    x = (x | (x << 4)) & 0x10c30c30c30c30c3;
+    x = (x | (x << 2)) & 0x1249249249249249;
+    x
+}
+
+fn compact(mut x: u64) -> u32 {
+    x &= 0x1249249249249249;
+    x = (x | (x >> 2)) & 0x10c30c30c30c30c3;
+    x = (x | (x >> 4)) & 0x100f00f00f00f00f;
+    x = (x | (x >> 8)) & 0x1f0000ff0000ff;
+    x = (x | (x >> 16)) & 0x1f00000000ffff;
+    x = (x | (x >> 32)) & 0x1f_ffff;
+    x as u32
+}
+
+fn morton(c: [u32; 3]) -> u64 {
+    spread(c[0]) | (spread(c[1]) << 1) | (spread(c[2]) << 2)
+}
+
+fn unmorton(k: u64) -> [u32; 3] {
+    [compact(k), compact(k >> 1), compact(k >> 2)]
+}
+
+/// Exact triangle-box overlap by separating axes (Akenine-Möller, "Fast 3D triangle-box
+/// overlap testing", 2001): the 3 box normals, the triangle normal and the 9 edge cross
+/// products. Closed sets: touching counts as overlapping.
+pub(crate) fn triangle_box_overlap(tri: &[DVec3; 3], center: DVec3, half: f64) -> bool {
+    let v = [tri[0] - center, tri[1] - center, tri[2] - center];
+    for k in 0..3 {
+        let lo = v[0][k].min(v[1][k]).min(v[2][k]);
+        let hi = v[0][k].max(v[1][k]).max(v[2][k]);
+        if lo > half || hi < -half {
+            return false;
+        }
+    }
+    let e = [v[1] - v[0], v[2] - v[1], v[0] - v[2]];
+    let normal = e[0].cross(e[1]);
+    let r = half * normal.abs().element_sum();
+    if normal.dot(v[0]).abs() > r {
+        return false;
+    }
+    for edge in e {
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+            let a = axis.cross(edge);
+            let p = [a.dot(v[0]), a.dot(v[1]), a.dot(v[2])];
+            let lo = p[0].min(p[1]).min(p[2]);
+            let hi = p[0].max(p[1]).max(p[2]);
+            let r = half * a.abs().element_sum();
+            if lo > r || hi < -r {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Clips the convex polygon `poly` to `lo <= p[axis]` (`keep_above`) or `p[axis] <= lo`.
+fn clip_axis(poly: &[DVec3], out: &mut Vec<DVec3>, axis: usize, plane: f64, keep_above: bool) {
+    out.clear();
+    let inside = |p: &DVec3| {
+        if keep_above {
+            p[axis] >= plane
+        } else {
+            p[axis] <= plane
+        }
+    };
+    for (i, a) in poly.iter().enumerate() {
+        let b = &poly[(i + 1) % poly.len()];
+        let (ia, ib) = (inside(a), inside(b));
+        if ia {
+            out.push(*a);
+        }
+        if ia != ib {
+            let t = (plane - a[axis]) / (b[axis] - a[axis]);
+            let mut p = *a + (*b - *a) * t;
+            // The crossing lies on the plane; say so exactly, so that pieces on both sides of
+            // a cell boundary share it bit for bit.
+            p[axis] = plane;
+            out.push(p);
+        }
+    }
+}
+
+/// Area and area-weighted centroid sum of `tri` clipped to the cell `[c, c + 1]³`.
+fn clip_to_cell(tri: &[DVec3; 3], cell: [u32; 3]) -> (f64, DVec3) {
+    let mut a: Vec<DVec3> = Vec::with_capacity(12);
+    let mut b: Vec<DVec3> = Vec::with_capacity(12);
+    a.extend_from_slice(tri);
+    for axis in 0..3 {
+        let lo = cell[axis] as f64;
+        clip_axis(&a, &mut b, axis, lo, true);
+        clip_axis(&b, &mut a, axis, lo + 1.0, false);
+        if a.len() < 3 {
+            return (0.0, DVec3::ZERO);
+        }
+    }
+    let mut area = 0.0;
+    let mut moment = DVec3::ZERO;
+    for k in 1..a.len() - 1 {
+        let w = 0.5 * (a[k] - a[0]).cross(a[k + 1] - a[0]).length();
+        area += w;
+        moment += w * (a[0] + a[k] + a[k + 1]) / 3.0;
+    }
+    (area, moment)
+}
+
+/// The finest cells `tri` overlaps, by top-down descent (see the module doc).
+fn overlapped_cells(tri: &[DVec3; 3], depth: u32, out: &mut Vec<u64>) {
+    let n = 1u32 << depth;
+    let lo = tri[0].min(tri[1]).min(tri[2]);
+    let hi = tri[0].max(tri[1]).max(tri[2]);
+    let cell_of = |x: f64| (x.floor().max(0.0) as u32).min(n - 1);
+    let (a, b) = (
+        [cell_of(lo.x), cell_of(lo.y), cell_of(lo.z)],
+        [cell_of(hi.x), cell_of(hi.y), cell_of(hi.z)],
+    );
+    let differ = (a[0] ^ b[0]) | (a[1] ^ b[1]) | (a[2] ^ b[2]);
+    // The deepest level whose one cell holds the whole bounding box.
+    let start = depth - (32 - differ.leading_zeros());
+    let shift = depth - start;
+    let mut stack = vec![(start, [a[0] >> shift, a[1] >> shift, a[2] >> shift])];
+    while let Some((level, c)) = stack.pop() {
+        if level == depth {
+            out.push(morton(c));
+            continue;
+        }
+        let child_size = (1u32 << (depth - level - 1)) as f64;
+        for k in 0..8u32 {
+            let cc = [
+                2 * c[0] + (k & 1),
+                2 * c[1] + ((k >> 1) & 1),
+                2 * c[2] + ((k >> 2) & 1),
+            ];
+            let min = DVec3::new(cc[0] as f64, cc[1] as f64, cc[2] as f64) * child_size;
+            let max = min + DVec3::splat(child_size);
+            if lo.cmpgt(max).any() || hi.cmplt(min).any() {
+                continue;
+            }
+            // A bounding box inside the child makes the overlap certain.
+            let inside = lo.cmpge(min).all() && hi.cmple(max).all();
+            if inside || triangle_box_overlap(tri, (min + max) * 0.5, child_size * 0.5) {
+                stack.push((level + 1, cc));
+            }
+        }
+    }
+}
+
+/// The marked cells at every depth in `depths` (each at most `depth`), for triangles given in
+/// finest cell units.
+pub(crate) fn voxelize(
+    triangles: &[[DVec3; 3]],
+    depth: u32,
+    depths: &[u32],
+    placement: PointPlacement,
+) -> Vec<Level> {
+    let mut pairs: Vec<(u64, u32)> = triangles
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(t, tri)| {
+            let mut cells = Vec::new();
+            overlapped_cells(tri, depth, &mut cells);
+            cells.into_iter().map(move |k| (k, t as u32))
+        })
+        .collect();
+    pairs.par_sort_unstable();
+    let pieces: Vec<(f64, DVec3)> = pairs
+        .par_iter()
+        .map(|&(k, t)| clip_to_cell(&triangles[t as usize], unmorton(k)))
+        .collect();
+    // Finest cells with a surface piece: (code, area, area-weighted centroid sum).
+    let mut finest: Vec<(u64, f64, DVec3)> = Vec::new();
+    for (&(k, _), &(area, moment)) in pairs.iter().zip(&pieces) {
+        if area <= MIN_PIECE_AREA {
+            continue;
+        }
+        match finest.last_mut() {
+            Some(last) if last.0 == k => {
+                last.1 += area;
+                last.2 += moment;
+            }
+            _ => finest.push((k, area, moment)),
+        }
+    }
+    depths
+        .iter()
+        .map(|&d| {
+            let shift = 3 * (depth - d);
+            let scale = 0.5f64.powi((depth - d) as i32);
+            let mut cells = Vec::new();
+            let mut points = Vec::new();
+            let mut acc: Option<(u64, f64, DVec3)> = None;
+            let mut flush = |(k, area, moment): (u64, f64, DVec3)| {
+                let c = unmorton(k);
+                cells.push(c);
+                points.push(match placement {
+                    PointPlacement::Surface => moment / area * scale,
+                    PointPlacement::Centers => {
+                        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) + DVec3::splat(0.5)
+                    }
+                });
+            };
+            for &(k, area, moment) in &finest {
+                let parent = k >> shift;
+                match &mut acc {
+                    Some(a) if a.0 == parent => {
+                        a.1 += area;
+                        a.2 += moment;
+                    }
+                    _ => {
+                        if let Some(a) = acc.take() {
+                            flush(a);
+                        }
+                        acc = Some((parent, area, moment));
+                    }
+                }
+            }
+            if let Some(a) = acc {
+                flush(a);
+            }
+            Level {
+                depth: d,
+                cells,
+                points,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_round_trips() {
+        for c in [[0, 0, 0], [1, 2, 3], [65535, 0, 4097], [511, 511, 511]] {
+            assert_eq!(unmorton(morton(c)), c);
+        }
+        // Children of one parent are contiguous: the parent is the code shifted by 3.
+        assert_eq!(morton([3, 5, 7]) >> 3, morton([1, 2, 3]));
+    }
+
+    #[test]
+    fn separating_axis_test_agrees_with_clipping_on_random_triangles() {
+        // A deterministic LCG: the overlap test must say "yes" whenever clipping finds area,
+        // and a clear separation must say "no".
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 3.0 - 1.0
+        };
+        let mut overlaps = 0;
+        for _ in 0..2000 {
+            let tri = [
+                DVec3::new(rnd(), rnd(), rnd()),
+                DVec3::new(rnd(), rnd(), rnd()),
+                DVec3::new(rnd(), rnd(), rnd()),
+            ];
+            let (area, _) = clip_to_cell(&tri, [0, 0, 0]);
+            let sat = triangle_box_overlap(&tri, DVec3::splat(0.5), 0.5);
+            if area > 1e-9 {
+                assert!(sat, "{tri:?} has area {area} in the cell but SAT says no");
+                overlaps += 1;
+            }
+        }
+        assert!(overlaps > 100, "the sample must exercise overlaps, got {overlaps}");
+        // A triangle beside the cell, whose bounding box overlaps it: only the edge axes
+        // separate it.
+        let tri = [
+            DVec3::new(1.5, -0.5, 0.5),
+            DVec3::new(1.5, 1.5, 0.5),
+            DVec3::new(-0.5, 1.5, 0.5),
+        ];
+        assert!(!triangle_box_overlap(
+            &[tri[0] + DVec3::new(0.2, 0.2, 0.0), tri[1] + DVec3::new(0.2, 0.2, 0.0), tri[2] + DVec3::new(0.2, 0.2, 0.0)],
+            DVec3::splat(0.5),
+            0.5
+        ));
+        assert!(triangle_box_overlap(&tri, DVec3::splat(0.5), 0.5));
+    }
+
+    #[test]
+    fn a_plane_marks_one_layer_with_points_on_it() {
+        // z = 2.5 (a cell centre plane), x and y over the whole root of depth 3.
+        let tris = [
+            [DVec3::new(0.5, 0.5, 2.5), DVec3::new(7.5, 0.5, 2.5), DVec3::new(7.5, 7.5, 2.5)],
+            [DVec3::new(0.5, 0.5, 2.5), DVec3::new(7.5, 7.5, 2.5), DVec3::new(0.5, 7.5, 2.5)],
+        ];
+        let levels = voxelize(&tris, 3, &[3, 2], PointPlacement::Surface);
+        assert_eq!(levels[0].cells.len(), 64);
+        assert!(levels[0].cells.iter().all(|c| c[2] == 2));
+        assert!(levels[0].points.iter().all(|p| p.z == 2.5));
+        // Interior cells are fully covered: the centroid is the cell centre (to rounding).
+        let interior = levels[0]
+            .cells
+            .iter()
+            .zip(&levels[0].points)
+            .find(|(c, _)| c[0] == 3 && c[1] == 4)
+            .unwrap();
+        assert!((interior.1.x - 3.5).abs() < 1e-12 && (interior.1.y - 4.5).abs() < 1e-12);
+        // Depth 2: 16 cells, the plane at z = 1.25 in depth-2 units.
+        assert_eq!(levels[1].cells.len(), 16);
+        assert!(levels[1].points.iter().all(|p| (p.z - 1.25).abs() < 1e-12));
+    }
+}
