@@ -437,6 +437,27 @@ fn read_image(
     })
 }
 
+/// The gltf crate's validation, less the rule that `POSITION` accessors carry `min` and `max`:
+/// those bounds are hints that curvlod never uses, and exporters omit them (assimp's
+/// BoxWithInfinites). Every other rule stands, since the readers rely on valid indices.
+fn validate(document: &gltf::Gltf) -> Result<(), String> {
+    use gltf::json::validation::Validate;
+    let root = document.as_json();
+    let mut kept = Vec::new();
+    root.validate(root, gltf::json::Path::new, &mut |path, error| {
+        let p = path();
+        let bounds = p.as_str().ends_with(".min") || p.as_str().ends_with(".max");
+        if !(bounds && matches!(error, gltf::json::validation::Error::Missing)) {
+            kept.push(format!("{}: {error}", p.as_str()));
+        }
+    });
+    if kept.is_empty() {
+        Ok(())
+    } else {
+        Err(kept.join("; "))
+    }
+}
+
 fn raw_field(raw: &Value, list: &str, index: usize, field: &str) -> Option<Value> {
     raw.get(list)?.get(index)?.get(field).cloned()
 }
@@ -474,13 +495,14 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
             .unwrap_or_default()
     };
     let (used, required) = (names("extensionsUsed"), names("extensionsRequired"));
+    // Compression first: it is the reason that matters, whatever else is required.
+    if let Some(ext) = required.iter().find(|e| COMPRESSION.contains(&e.as_str())) {
+        return Err(err(None, ErrorKind::UnsupportedExtension {
+            extension: ext.clone(),
+            why: "which compresses the geometry and which curvlod does not decode; decompress the file first (for example with gltf-transform or gltfpack)",
+        }));
+    }
     for ext in &required {
-        if COMPRESSION.contains(&ext.as_str()) {
-            return Err(err(None, ErrorKind::UnsupportedExtension {
-                extension: ext.clone(),
-                why: "which compresses the geometry and which curvlod does not decode; decompress the file first (for example with gltf-transform or gltfpack)",
-            }));
-        }
         if !gltf::json::extensions::ENABLED_EXTENSIONS.contains(&ext.as_str()) {
             return Err(err(
                 None,
@@ -491,8 +513,9 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
             ));
         }
     }
-    let document =
-        gltf::Gltf::from_slice(json).map_err(|e| err(None, ErrorKind::Gltf(e.to_string())))?;
+    let document = gltf::Gltf::from_slice_without_validation(json)
+        .map_err(|e| err(None, ErrorKind::Gltf(e.to_string())))?;
+    validate(&document).map_err(|e| err(None, ErrorKind::Gltf(e)))?;
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())

@@ -44,17 +44,37 @@ fn join_continuations(text: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
+/// The material name given to a bare `usemtl` (which means "no material"): tobj rejects an
+/// empty name, and maps a name no library defines to no material, which is what it means.
+const NO_MATERIAL_NAME: &str = "curvlod:no-material";
+
+/// What the pass before tobj finds.
+struct Checked {
+    /// Lines that are a bare `usemtl`, 0-based.
+    bare_usemtl: Vec<usize>,
+    /// Positions no face uses, which tobj drops but which count as the file's vertices.
+    unreferenced: Vec<Vec3>,
+}
+
 /// Checks every face index (position, texture and normal slots) against the number of
-/// elements defined before it, as OBJ requires; reports the first bad one with its line.
-fn check_indices(path: &Path, text: &str) -> Result<(), Error> {
+/// elements defined before it, as OBJ requires, and reports the first bad one with its line.
+/// Also notes bare `usemtl` lines and the positions no face uses.
+fn check_indices(path: &Path, text: &str) -> Result<Checked, Error> {
     let mut counts = [0i64; 3];
+    let mut bare_usemtl = Vec::new();
+    let mut vertex_lines: Vec<&str> = Vec::new();
+    let mut referenced: Vec<bool> = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim_start();
         let mut words = line.split_ascii_whitespace();
         match words.next() {
-            Some("v") => counts[0] += 1,
+            Some("v") => {
+                counts[0] += 1;
+                vertex_lines.push(line);
+            }
             Some("vt") => counts[1] += 1,
             Some("vn") => counts[2] += 1,
+            Some("usemtl") if words.next().is_none() => bare_usemtl.push(n),
             Some("f") => {
                 for corner in words {
                     for (slot, field) in corner.split('/').enumerate().take(3) {
@@ -84,13 +104,57 @@ fn check_indices(path: &Path, text: &str) -> Result<(), Error> {
                                 ))
                             });
                         }
+                        if slot == 0 {
+                            if referenced.len() < count as usize {
+                                referenced.resize(count as usize, false);
+                            }
+                            referenced[resolved as usize] = true;
+                        }
                     }
                 }
             }
             _ => {}
         }
     }
-    Ok(())
+    referenced.resize(vertex_lines.len(), false);
+    let unreferenced = vertex_lines
+        .iter()
+        .zip(&referenced)
+        .filter(|(_, &r)| !r)
+        .filter_map(|(line, _)| {
+            let c: Vec<f32> = line
+                .split_ascii_whitespace()
+                .skip(1)
+                .take(3)
+                .filter_map(|w| w.parse().ok())
+                .collect();
+            (c.len() == 3).then(|| Vec3::new(c[0], c[1], c[2]))
+        })
+        .collect();
+    Ok(Checked {
+        bare_usemtl,
+        unreferenced,
+    })
+}
+
+/// Gives every bare `usemtl` line a name no library defines (see [`NO_MATERIAL_NAME`]).
+fn name_bare_usemtl<'a>(text: Cow<'a, str>, lines: &[usize]) -> Cow<'a, str> {
+    if lines.is_empty() {
+        return text;
+    }
+    let mut out = String::with_capacity(text.len() + lines.len() * 24);
+    let mut next = lines.iter().peekable();
+    for (n, line) in text.split_inclusive('\n').enumerate() {
+        if next.peek() == Some(&&n) {
+            next.next();
+            out.push_str("usemtl ");
+            out.push_str(NO_MATERIAL_NAME);
+            out.push('\n');
+        } else {
+            out.push_str(line);
+        }
+    }
+    Cow::Owned(out)
 }
 
 /// The line of the first statement `keyword` whose numbers do not parse (for tobj's errors,
@@ -177,7 +241,8 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| not_obj(format!("binary data, not text (byte {})", e.valid_up_to())))?;
     let text = join_continuations(text);
-    check_indices(path, &text)?;
+    let checked = check_indices(path, &text)?;
+    let text = name_bare_usemtl(text, &checked.bare_usemtl);
     let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
     let options = tobj::LoadOptions {
         triangulate: true,
@@ -271,14 +336,20 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
             ));
         }
     }
+    // Unused positions join as wedges no triangle uses, with neutral attributes.
+    positions.extend_from_slice(&checked.unreferenced);
     b.add_vertices(&positions);
+    let total = positions.len();
     if has_normals {
+        normals.resize(total, Vec3::ZERO);
         b.set_normals(normals);
     }
     if has_uvs {
+        uvs.resize(total, Vec2::ZERO);
         b.add_uv_set(uvs);
     }
     if has_colours {
+        colours.resize(total, Vec4::ONE);
         b.set_colors(colours);
     }
     let mesh = b

@@ -5,19 +5,28 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use curvlod_io::ErrorKind;
 use curvlod_mesh::TopologyReport;
 
 /// Where curvlod's count legitimately differs from the manifest: (file, field, reason).
 const DIFFERENCES: &[(&str, &str, &str)] = &[];
 
 /// Files curvlod must refuse with an error whose message contains the given text.
-const REFUSED: &[(&str, &str, &str)] = &[(
+const REFUSED: &[(&str, &str, &str)] = &[
+    (
+        "assimp-testmodels/models/glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+        "vertex 0 has a coordinate that is not finite",
+        "its POSITION accessor holds infinite coordinates (the file exists to test that); the \
+         manifest counts the topology of the indices anyway, but a position at infinity has no \
+         place in a bounding box, a curvature or a quadric, so curvlod names the first bad \
+         vertex instead",
+    ),
+    (
     "meshoptimizer/demo/pirate.glb",
     "EXT_meshopt_compression",
     "the geometry is meshopt-compressed, which curvlod does not decode: the clear error is the \
      right answer (the manifest's counts come from accessor metadata only)",
-)];
+    ),
+];
 
 fn shared_dir() -> PathBuf {
     match std::env::var_os("CURVLOD_SHARED") {
@@ -81,8 +90,12 @@ fn every_manifest_mesh_matches_its_counts() {
         if let Some((_, needle, _)) = REFUSED.iter().find(|r| r.0 == file) {
             match result {
                 Err(e) if e.to_string().contains(needle) => {}
-                Err(e) => failures.push(format!("{file}: expected an error naming {needle}, got: {e}")),
-                Ok(_) => failures.push(format!("{file}: expected an error naming {needle}, but it read")),
+                Err(e) => failures.push(format!(
+                    "{file}: expected an error naming {needle}, got: {e}"
+                )),
+                Ok(_) => failures.push(format!(
+                    "{file}: expected an error naming {needle}, but it read"
+                )),
             }
             continue;
         }
@@ -117,21 +130,17 @@ fn every_manifest_mesh_matches_its_counts() {
     }
     for (i, d) in DIFFERENCES.iter().enumerate() {
         if !used_differences[i] {
-            failures.push(format!("{}: {} now matches; remove it from DIFFERENCES", d.0, d.1));
+            failures.push(format!(
+                "{}: {} now matches; remove it from DIFFERENCES",
+                d.0, d.1
+            ));
         }
     }
     println!("checked {checked} meshes");
-    assert!(failures.is_empty(), "{} mismatches:\n{}", failures.len(), failures.join("\n"));
-}
-
-#[test]
-fn refusal_reasons_name_the_unsupported_extension() {
-    for (_, needle, reason) in REFUSED {
-        assert!(!reason.is_empty());
-        let kind = ErrorKind::UnsupportedExtension {
-            extension: needle.to_string(),
-            why: "",
-        };
-        assert!(kind.to_string().contains(needle));
-    }
+    assert!(
+        failures.is_empty(),
+        "{} mismatches:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }

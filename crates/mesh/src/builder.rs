@@ -210,7 +210,13 @@ pub(crate) fn weld_positions(positions: &[Vec3], weld: Weld) -> (Vec<Vec3>, Vec<
         Weld::None => (positions.to_vec(), (0..positions.len() as u32).collect()),
         Weld::Exact => {
             // Adding 0.0 turns -0.0 into +0.0, so the two zeros hash alike.
-            let key = |p: Vec3| [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
+            let key = |p: Vec3| {
+                [
+                    (p.x + 0.0).to_bits(),
+                    (p.y + 0.0).to_bits(),
+                    (p.z + 0.0).to_bits(),
+                ]
+            };
             let mut map: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
             let mut unique = Vec::with_capacity(positions.len());
             let remap = positions
@@ -324,7 +330,10 @@ mod tests {
         let mut b = MeshBuilder::new();
         b.add_vertex(Vec3::ZERO);
         b.add_vertex(Vec3::new(f32::NAN, 0.0, 0.0));
-        assert!(matches!(b.build(), Err(MeshError::NonFinite { index: 1, .. })));
+        assert!(matches!(
+            b.build(),
+            Err(MeshError::NonFinite { index: 1, .. })
+        ));
     }
 
     #[test]

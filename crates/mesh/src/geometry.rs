@@ -145,7 +145,11 @@ mod tests {
 
     fn triangle() -> Mesh {
         Mesh::from_triangles(
-            vec![Vec3::new(1.0, 1.0, 1.0), Vec3::new(3.0, 1.0, 1.0), Vec3::new(1.0, 2.0, 1.0)],
+            vec![
+                Vec3::new(1.0, 1.0, 1.0),
+                Vec3::new(3.0, 1.0, 1.0),
+                Vec3::new(1.0, 2.0, 1.0),
+            ],
             vec![[0, 1, 2]],
         )
         .unwrap()

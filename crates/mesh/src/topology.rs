@@ -149,8 +149,11 @@ impl Mesh {
         (offsets, faces)
     }
 
-    /// The positions whose faces form more than one fan (edge-connected group of triangles
-    /// around the vertex): bow-ties and the like.
+    /// The positions whose neighbourhood is not a disk or a half-disk: those on a non-manifold
+    /// edge (more than two faces), and those whose faces form more than one fan
+    /// (edge-connected group of triangles around the vertex), such as bow-ties. Counting the
+    /// ends of non-manifold edges is the usual definition (a vertex whose link is not a
+    /// single path or cycle), and the one the shared test manifest uses.
     pub fn nonmanifold_vertices(&self) -> Vec<u32> {
         let (offsets, faces) = self.vertex_faces();
         let mut out = Vec::new();
@@ -169,6 +172,9 @@ impl Mesh {
                 }
             }
             pairs.sort_unstable();
+            // A neighbour that appears in three or more of the faces is the far end of a
+            // non-manifold edge.
+            let on_nonmanifold_edge = pairs.windows(3).any(|w| w[0].0 == w[2].0);
             let mut sets = DisjointSets::new(fs.len());
             for w in pairs.windows(2) {
                 if w[0].0 == w[1].0 {
@@ -176,7 +182,7 @@ impl Mesh {
                 }
             }
             let fans = (0..fs.len() as u32).filter(|&i| sets.find(i) == i).count();
-            if fans > 1 {
+            if on_nonmanifold_edge || fans > 1 {
                 out.push(v as u32);
             }
         }
@@ -367,19 +373,26 @@ mod tests {
     }
 
     #[test]
-    fn three_faces_on_one_edge_make_it_nonmanifold() {
+    fn three_faces_on_one_edge_make_it_and_its_ends_nonmanifold() {
         let m = Mesh::from_triangles(
             vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, Vec3::NEG_Y],
             vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
         )
         .unwrap();
         assert_eq!(m.topology_report().nonmanifold_edges, 1);
+        assert_eq!(m.nonmanifold_vertices(), vec![0, 1]);
     }
 
     #[test]
     fn defects_are_counted() {
         let m = Mesh::from_triangles(
-            vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(2.0, 0.0, 0.0), Vec3::Z],
+            vec![
+                Vec3::ZERO,
+                Vec3::X,
+                Vec3::Y,
+                Vec3::new(2.0, 0.0, 0.0),
+                Vec3::Z,
+            ],
             vec![[0, 1, 2], [2, 1, 0], [0, 0, 1], [0, 1, 3]],
         )
         .unwrap();
