@@ -382,59 +382,94 @@ fn percent_decode(uri: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
+/// Reads an image's bytes from its buffer view, data URI or file. Works from the raw JSON
+/// because the gltf crate unwraps a missing `mimeType` of a buffer-view image.
 fn read_image(
     path: &Path,
-    image: &gltf::Image,
+    index: usize,
+    raw: &Value,
+    document: &gltf::Document,
     buffers: &[gltf::buffer::Data],
 ) -> Result<Image, Error> {
     let at = Location::Element {
         kind: "image".into(),
-        index: image.index(),
+        index,
     };
     let fail = |msg: String| Error::new(path, Some(at.clone()), ErrorKind::Malformed(msg));
-    let (data, mime) = match image.source() {
-        gltf::image::Source::View { view, mime_type } => {
-            let buffer = buffers
-                .get(view.buffer().index())
-                .ok_or_else(|| fail("no buffer".into()))?;
-            let data = buffer
-                .get(view.offset()..view.offset() + view.length())
-                .ok_or_else(|| {
-                    fail(format!(
-                        "buffer view {} lies outside its buffer",
-                        view.index()
-                    ))
-                })?;
-            (data.to_vec(), Some(mime_type.to_string()))
-        }
-        gltf::image::Source::Uri { uri, mime_type } => {
-            let data = if let Some(rest) = uri.strip_prefix("data:") {
-                let (_, payload) = rest
-                    .split_once(";base64,")
-                    .ok_or_else(|| fail("a data URI that is not base64".into()))?;
-                base64::engine::general_purpose::STANDARD
-                    .decode(payload)
-                    .map_err(|e| fail(format!("bad base64 in a data URI: {e}")))?
-            } else {
-                let file = path
-                    .parent()
-                    .unwrap_or(Path::new(""))
-                    .join(percent_decode(uri));
-                std::fs::read(&file)
-                    .map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
-            };
-            let mime = mime_type
-                .map(str::to_string)
-                .unwrap_or_else(|| guess_mime(uri, &data));
-            (data, Some(mime))
-        }
+    let json = &raw["images"][index];
+    let text = |key: &str| json.get(key).and_then(Value::as_str).map(str::to_string);
+    let (data, uri) = if let Some(view) = json.get("bufferView").and_then(Value::as_u64) {
+        let view = document
+            .views()
+            .nth(view as usize)
+            .ok_or_else(|| fail(format!("no buffer view {view}")))?;
+        let data = buffers
+            .get(view.buffer().index())
+            .and_then(|b| b.get(view.offset()..view.offset() + view.length()))
+            .ok_or_else(|| {
+                fail(format!(
+                    "buffer view {} lies outside its buffer",
+                    view.index()
+                ))
+            })?;
+        (data.to_vec(), String::new())
+    } else if let Some(uri) = text("uri") {
+        let data = if let Some(rest) = uri.strip_prefix("data:") {
+            let (_, payload) = rest
+                .split_once(";base64,")
+                .ok_or_else(|| fail("a data URI that is not base64".into()))?;
+            base64::engine::general_purpose::STANDARD
+                .decode(payload)
+                .map_err(|e| fail(format!("bad base64 in a data URI: {e}")))?
+        } else {
+            let file = path
+                .parent()
+                .unwrap_or(Path::new(""))
+                .join(percent_decode(&uri));
+            std::fs::read(&file)
+                .map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
+        };
+        (data, uri)
+    } else {
+        return Err(fail("the image has neither a bufferView nor a uri".into()));
     };
-    let mime_type = mime.unwrap_or_else(|| guess_mime("", &data));
+    let mime_type = text("mimeType").unwrap_or_else(|| guess_mime(&uri, &data));
     Ok(Image {
-        name: image.name().map(str::to_string),
+        name: text("name"),
         mime_type,
         data,
     })
+}
+
+/// Checks what the gltf crate would otherwise panic on: its validation indexes `accessors`
+/// with a primitive's `POSITION` without a bounds check, and its buffer loader unwraps the
+/// percent-decoding of a URI.
+fn precheck(raw: &Value) -> Result<(), String> {
+    fn list(v: Option<&Value>) -> &[Value] {
+        v.and_then(Value::as_array).map_or(&[], Vec::as_slice)
+    }
+    let accessors = list(raw.get("accessors")).len();
+    for (m, mesh) in list(raw.get("meshes")).iter().enumerate() {
+        for (p, primitive) in list(mesh.get("primitives")).iter().enumerate() {
+            if let Some(position) = primitive.get("attributes").and_then(|a| a.get("POSITION")) {
+                if !position.as_u64().is_some_and(|i| (i as usize) < accessors) {
+                    return Err(format!(
+                        "meshes[{m}].primitives[{p}].attributes.POSITION: {position} is not an accessor (there are {accessors})"
+                    ));
+                }
+            }
+        }
+    }
+    for (b, buffer) in list(raw.get("buffers")).iter().enumerate() {
+        if let Some(uri) = buffer.get("uri").and_then(Value::as_str) {
+            if !uri.starts_with("data:") && percent_decode(uri).contains('\u{fffd}') {
+                return Err(format!(
+                    "buffers[{b}].uri is not valid percent-encoded UTF-8"
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The gltf crate's validation, less the rule that `POSITION` accessors carry `min` and `max`:
@@ -513,6 +548,7 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
             ));
         }
     }
+    precheck(&raw).map_err(|e| err(None, ErrorKind::Gltf(e)))?;
     let document = gltf::Gltf::from_slice_without_validation(json)
         .map_err(|e| err(None, ErrorKind::Gltf(e.to_string())))?;
     validate(&document).map_err(|e| err(None, ErrorKind::Gltf(e)))?;
@@ -629,7 +665,7 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
         .collect();
     let images = document
         .images()
-        .map(|i| read_image(path, &i, &buffers))
+        .map(|i| read_image(path, i.index(), &raw, &document, &buffers))
         .collect::<Result<Vec<_>, _>>()?;
     let scene = Scene {
         nodes,

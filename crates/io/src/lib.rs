@@ -50,30 +50,46 @@ pub use scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform, NO
 /// error that says so, and an STL is told ascii or binary by its content, not its name.
 pub fn read(path: impl AsRef<Path>) -> Result<Model, Error> {
     let path = path.as_ref();
+    extension(path)?;
+    let bytes = std::fs::read(path).map_err(|e| Error::new(path, None, ErrorKind::Io(e)))?;
+    read_bytes(path, &bytes)
+}
+
+/// Reads a mesh from bytes already in memory. `path` chooses the reader by its extension,
+/// names the file in errors and locates external glTF buffers, images and OBJ `.mtl` files
+/// (which are read from disk).
+pub fn read_bytes(path: impl AsRef<Path>, bytes: &[u8]) -> Result<Model, Error> {
+    let path = path.as_ref();
+    let ext = extension(path)?;
+    if bytes.is_empty() {
+        return Err(Error::new(path, None, ErrorKind::Empty));
+    }
+    let model = match ext.as_str() {
+        "obj" => obj::read(path, bytes)?,
+        "ply" => ply::read(path, bytes)?,
+        "stl" => stl::read(path, bytes)?,
+        "off" => off::read(path, bytes)?,
+        _ => gltf_read::read(path, bytes)?,
+    };
+    if model.mesh.triangle_count() == 0 {
+        return Err(Error::new(path, None, ErrorKind::NoTriangles));
+    }
+    Ok(model)
+}
+
+/// The lower-case extension of `path`, if it names a known format.
+fn extension(path: &Path) -> Result<String, Error> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     let known = ["obj", "ply", "stl", "off", "gltf", "glb"];
-    if !known.contains(&ext.as_str()) {
-        return Err(Error::new(path, None, ErrorKind::UnknownExtension(ext)));
+    if known.contains(&ext.as_str()) {
+        Ok(ext)
+    } else {
+        Err(Error::new(path, None, ErrorKind::UnknownExtension(ext)))
     }
-    let bytes = std::fs::read(path).map_err(|e| Error::new(path, None, ErrorKind::Io(e)))?;
-    if bytes.is_empty() {
-        return Err(Error::new(path, None, ErrorKind::Empty));
-    }
-    let model = match ext.as_str() {
-        "obj" => obj::read(path, &bytes)?,
-        "ply" => ply::read(path, &bytes)?,
-        "stl" => stl::read(path, &bytes)?,
-        "off" => off::read(path, &bytes)?,
-        _ => gltf_read::read(path, &bytes)?,
-    };
-    if model.mesh.triangle_count() == 0 {
-        return Err(Error::new(path, None, ErrorKind::NoTriangles));
-    }
-    Ok(model)
 }
 
 /// Writes a file atomically: `write` fills a temporary file in the same directory, which is
