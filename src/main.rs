@@ -21,6 +21,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Info(cmd::info::Args),
+    Compare(cmd::compare::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +29,7 @@ fn main() -> ExitCode {
     let ctx = cmd::Context { quiet: cli.quiet };
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(&ctx, args),
+        Command::Compare(args) => cmd::compare::run(&ctx, args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

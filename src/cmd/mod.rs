@@ -1,5 +1,6 @@
 //! One module per subcommand. Each has an `Args` (clap) and a `run`.
 
+pub mod compare;
 pub mod info;
 
 /// Options every subcommand shares.
