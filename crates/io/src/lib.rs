@@ -22,6 +22,7 @@
 //! What this crate is not for: mesh algorithms (those take a [`Mesh`] and never see a file),
 //! decoding compressed glTF (Draco, meshopt), or texture decoding (images stay encoded bytes).
 
+mod convert;
 mod error;
 mod gltf_read;
 mod gltf_write;
@@ -37,6 +38,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
+pub use convert::scene_of;
 pub use curvlod_mesh::Mesh;
 pub use error::{Error, ErrorKind, Location};
 pub use gltf_write::{glb_bytes, write_glb};

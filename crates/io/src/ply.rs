@@ -740,6 +740,17 @@ fn read_binary(
                             .filter(|&end| end <= len)
                             .ok_or_else(|| truncated(e, row, at + n * item.size()))?;
                         if let Some((mode, _)) = faces.filter(|&(_, i)| i == pi) {
+                            // Triangles are nearly every face of every file: read them
+                            // directly, without the general list path.
+                            if n == 3 && mode == Faces::Polygons {
+                                let s = item.size();
+                                let t = [0, 1, 2].map(|k| item.get_int(bytes, at + k * s, big));
+                                if t.iter().all(|&i| i >= 0 && (i as usize) < vertex_count) {
+                                    triangles.list.push(t.map(|i| i as u32));
+                                    at = end;
+                                    continue;
+                                }
+                            }
                             indices.clear();
                             indices.extend(
                                 (0..n).map(|k| item.get_int(bytes, at + k * item.size(), big)),

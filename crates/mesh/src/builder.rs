@@ -1,6 +1,7 @@
 //! Building a [`Mesh`] from a file's own vertices: welding positions, keeping wedges.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -203,6 +204,30 @@ impl MeshBuilder {
     }
 }
 
+/// A multiply-rotate hasher (the FxHash recipe) for the weld's bit-pattern keys. The
+/// standard SipHash took a third of the weld's time on the 199k-triangle turbine blade; keys
+/// are coordinates, not attacker-chosen strings worth the DoS protection of SipHash.
+#[derive(Default)]
+struct BitsHasher(u64);
+
+impl Hasher for BitsHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 /// Welds `positions` by `weld`, returning the unique positions (in order of first appearance)
 /// and, for every input position, its index among them.
 pub(crate) fn weld_positions(positions: &[Vec3], weld: Weld) -> (Vec<Vec3>, Vec<u32>) {
@@ -217,7 +242,8 @@ pub(crate) fn weld_positions(positions: &[Vec3], weld: Weld) -> (Vec<Vec3>, Vec<
                     (p.z + 0.0).to_bits(),
                 ]
             };
-            let mut map: HashMap<[u32; 3], u32> = HashMap::with_capacity(positions.len());
+            let mut map: HashMap<[u32; 3], u32, BuildHasherDefault<BitsHasher>> =
+                HashMap::with_capacity_and_hasher(positions.len(), Default::default());
             let mut unique = Vec::with_capacity(positions.len());
             let remap = positions
                 .iter()
