@@ -36,16 +36,53 @@ pub struct BundleReport {
     pub measure_seconds: f64,
 }
 
+/// What [`bundle`] made: the scene with `MSFT_lod` nodes, a report per source mesh, and
+/// where each source mesh's levels are, for writing levels one by one.
+#[derive(Clone, Debug)]
+pub struct Bundle {
+    /// The input scene with every mesh node's lower levels attached through `MSFT_lod`.
+    pub scene: Scene,
+    /// One report per source mesh that got levels.
+    pub reports: Vec<BundleReport>,
+    /// Per source mesh: its index in the input scene and its levels' indices in
+    /// [`Bundle::scene`]'s meshes, finest first.
+    pub levels: Vec<(usize, Vec<usize>)>,
+}
+
+impl Bundle {
+    /// The number of levels (the longest chain's).
+    pub fn level_count(&self) -> usize {
+        self.levels
+            .iter()
+            .map(|(_, ids)| ids.len())
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Level `k` alone, as a plain scene: `source` (the scene given to [`bundle`]) with every
+    /// mesh replaced by its level `k` (or its coarsest level, for a shorter chain). No
+    /// `MSFT_lod`: this is what `--split` writes.
+    pub fn level(&self, source: &Scene, k: usize) -> Scene {
+        let mut out = source.clone();
+        for (m, ids) in &self.levels {
+            if let Some(&id) = ids.get(k).or(ids.last()) {
+                out.meshes[*m] = self.scene.meshes[id].clone();
+            }
+        }
+        out
+    }
+}
+
 /// Builds a chain for every mesh that a node of `scene` instances and returns the scene with
-/// `MSFT_lod` nodes added, plus one report per mesh. `importance(mesh_index, merged_mesh)`
+/// `MSFT_lod` nodes added, with one report per mesh. `importance(mesh_index, merged_mesh)`
 /// gives the per-position importance for the decimator (an empty vector for plain QEM);
 /// `progress(mesh_index, p)` sees each decimation run.
-pub fn bundle(
+pub fn bundle<E: From<LodError>>(
     scene: &Scene,
     options: &LodOptions,
-    importance: &mut dyn FnMut(usize, &curvlod_mesh::Mesh) -> Vec<f32>,
+    importance: &mut dyn FnMut(usize, &curvlod_mesh::Mesh) -> Result<Vec<f32>, E>,
     progress: &mut dyn FnMut(usize, Progress),
-) -> Result<(Scene, Vec<BundleReport>), LodError> {
+) -> Result<Bundle, E> {
     let mut out = scene.clone();
     let used: Vec<usize> = {
         let mut m: Vec<usize> = scene.nodes.iter().filter_map(|n| n.mesh).collect();
@@ -61,8 +98,8 @@ pub fn bundle(
         let source = &scene.meshes[m];
         let merged = merge_mesh(source).map_err(|message| LodError::Scene { mesh: m, message })?;
         let mut opts = options.clone();
-        opts.simplify.importance = importance(m, &merged);
-        let chain = LodChain::build(&merged, &opts, &mut |p| progress(m, p))?;
+        opts.simplify.importance = importance(m, &merged)?;
+        let chain = LodChain::build(&merged, &opts, &mut |p| progress(m, p)).map_err(E::from)?;
         let mut ids = Vec::with_capacity(chain.levels.len());
         for (k, level) in chain.levels.iter().enumerate() {
             if k == 0 && level.target_triangles >= merged.triangle_count() {
@@ -70,7 +107,8 @@ pub fn bundle(
                 ids.push(m);
                 continue;
             }
-            let split = Scene::from_mesh(&level.mesh, scene.materials.clone())?;
+            let split =
+                Scene::from_mesh(&level.mesh, scene.materials.clone()).map_err(LodError::from)?;
             let mut lod = split
                 .meshes
                 .into_iter()
@@ -152,7 +190,16 @@ pub fn bundle(
     {
         out.extensions_used.push(MSFT_LOD.to_string());
     }
-    Ok((out, reports))
+    let levels = lods
+        .into_iter()
+        .enumerate()
+        .filter_map(|(m, l)| l.map(|(ids, _)| (m, ids)))
+        .collect();
+    Ok(Bundle {
+        scene: out,
+        reports,
+        levels,
+    })
 }
 
 /// Sets `key` in a JSON object held in `slot`, creating the object when there is none (an

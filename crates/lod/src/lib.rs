@@ -17,8 +17,8 @@ mod bundle;
 mod chain;
 mod coverage;
 
-pub use bundle::{bundle, BundleReport};
-pub use chain::{Levels, LodChain, LodLevel, LodOptions};
+pub use bundle::{bundle, Bundle, BundleReport};
+pub use chain::{LevelSummary, Levels, LodChain, LodLevel, LodOptions};
 pub use coverage::Coverage;
 
 use thiserror::Error;

@@ -2,7 +2,7 @@
 
 use curvlod_decimate::{simplify, SimplifyOptions, Target};
 use curvlod_io::{Node, Scene};
-use curvlod_lod::{bundle, Levels, LodChain, LodOptions};
+use curvlod_lod::{bundle, Levels, LodChain, LodError, LodOptions};
 use curvlod_mesh::shapes;
 use curvlod_metrics::MetricsOptions;
 use serde_json::json;
@@ -137,7 +137,9 @@ fn the_bundle_marks_lod0_and_keeps_lower_levels_out_of_the_tree() {
         json!({"name": "clay", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.5, 0.3, 1.0]}});
     let mut scene = Scene::from_mesh(&mesh, vec![material]).unwrap();
     scene.nodes[0].name = Some("blob".into());
-    let (out, reports) = bundle(&scene, &quick(), &mut |_, _| Vec::new(), &mut |_, _| {}).unwrap();
+    let made =
+        bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(Vec::new()), &mut |_, _| {}).unwrap();
+    let (out, reports) = (&made.scene, &made.reports);
     assert_eq!(reports.len(), 1);
     assert_eq!(reports[0].levels.len(), 5);
     assert_eq!(out.extensions_used, vec!["MSFT_lod".to_string()]);
@@ -175,7 +177,12 @@ fn the_bundle_marks_lod0_and_keeps_lower_levels_out_of_the_tree() {
         assert_eq!(node.transform, scene.nodes[0].transform);
     }
     // The GLB round-trips, and a reader without MSFT_lod sees LOD0 alone.
-    let glb = curvlod_io::glb_bytes(&out);
+    // --split's levels: the input scene with each level in place of the mesh.
+    assert_eq!(made.level_count(), 5);
+    let coarsest = made.level(&scene, 4);
+    assert_eq!(coarsest.nodes, scene.nodes);
+    assert!(coarsest.meshes[0].primitives[0].mesh.triangle_count() < mesh.triangle_count() / 10);
+    let glb = curvlod_io::glb_bytes(out);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("blob.glb");
     std::fs::write(&path, glb).unwrap();
@@ -197,7 +204,9 @@ fn a_mesh_node_with_children_hands_its_mesh_to_a_new_child() {
         levels: Levels::Ratios(vec![1.0, 0.25]),
         ..quick()
     };
-    let (out, _) = bundle(&scene, &options, &mut |_, _| Vec::new(), &mut |_, _| {}).unwrap();
+    let out = bundle::<LodError>(&scene, &options, &mut |_, _| Ok(Vec::new()), &mut |_, _| {})
+        .unwrap()
+        .scene;
     assert_eq!(out.nodes[0].mesh, None);
     assert_eq!(out.nodes[0].children, vec![1, 2]);
     let carrier = &out.nodes[2];

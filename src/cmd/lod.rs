@@ -1,0 +1,212 @@
+//! `curvlod lod`: one model in, one GLB out, with every mesh's levels behind `MSFT_lod`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context as _};
+use clap::ArgGroup;
+use curvlod_io::Scene;
+use curvlod_lod::{bundle, Bundle, Coverage, Levels, LodOptions};
+use curvlod_metrics::MetricsOptions;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::importance::CurvatureArgs;
+use crate::input;
+
+/// Build a chain of levels of detail and bundle them into one glTF binary with MSFT_lod.
+#[derive(clap::Args)]
+#[command(
+    group(ArgGroup::new("levels").args(["ratios", "max_errors"])),
+    after_help = "Examples:
+  curvlod lod bunny.ply -o bunny.glb
+  curvlod lod helmet.gltf -o helmet-lod.glb --ratios 1,0.3,0.1 --curvature-weight 4
+  curvlod lod scan.obj -o scan.glb --max-errors 0,0.0005,0.002,0.01 --split --json
+
+Each level's error is measured against the input (symmetric Hausdorff distance, relative to
+the bounding-box diagonal); its MSFT_screencoverage threshold is the share of the screen at
+which the next level's error shows as --pixel-error pixels on a --resolution viewport."
+)]
+pub struct Args {
+    /// The model (OBJ, PLY, STL, OFF, glTF, GLB) or a built-in shape (`builtin:blob`, ...).
+    pub input: PathBuf,
+    /// The GLB to write (never the input).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Levels as fractions of the triangles, finest first (1 is the input itself).
+    #[arg(long, value_delimiter = ',', default_values_t = [1.0, 0.5, 0.25, 0.125, 0.0625])]
+    pub ratios: Vec<f32>,
+    /// Levels by bounds on the collapse error (fractions of the bounding-box diagonal)
+    /// instead of ratios.
+    #[arg(long, value_delimiter = ',')]
+    pub max_errors: Option<Vec<f32>>,
+    #[command(flatten)]
+    pub curvature: CurvatureArgs,
+    /// Also write each level as its own GLB, OUT_LOD<k>.glb.
+    #[arg(long)]
+    pub split: bool,
+    /// Viewport size in pixels for the screen-coverage hints.
+    #[arg(long, default_value_t = 1080.0)]
+    pub resolution: f32,
+    /// Error in pixels a level may show before the next finer level takes over.
+    #[arg(long, default_value_t = 1.0)]
+    pub pixel_error: f32,
+    /// Random surface samples per mesh for measuring each level (plus vertices and edges).
+    #[arg(long, default_value_t = 50_000)]
+    pub samples: usize,
+    /// Print the levels as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct Report<'a> {
+    input: String,
+    output: String,
+    split: Vec<String>,
+    curvature_weight: f32,
+    radius: &'a [f64],
+    seconds: f64,
+    meshes: &'a [curvlod_lod::BundleReport],
+}
+
+pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
+    input::check_not_input(&args.input, &args.output)?;
+    if !args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
+    {
+        bail!(
+            "cannot write {}: the output must end in .glb",
+            args.output.display()
+        );
+    }
+    let model = input::load(&args.input)?;
+    let base_dir = args.input.parent().unwrap_or(Path::new("."));
+    let (scene, warnings) = curvlod_io::scene_of(&model, base_dir)
+        .with_context(|| format!("cannot make a glTF scene of {}", args.input.display()))?;
+    for w in warnings {
+        if !ctx.quiet {
+            eprintln!("warning: {w}");
+        }
+    }
+    let options = LodOptions {
+        levels: match &args.max_errors {
+            Some(e) => Levels::MaxErrors(e.clone()),
+            None => Levels::Ratios(args.ratios.clone()),
+        },
+        simplify: curvlod_decimate::SimplifyOptions {
+            curvature_weight: args.curvature.curvature_weight,
+            ..Default::default()
+        },
+        metrics: MetricsOptions {
+            samples: args.samples,
+            edge_samples: args.samples,
+            ..MetricsOptions::default()
+        },
+        coverage: Coverage {
+            resolution: args.resolution,
+            pixel_error: args.pixel_error,
+        },
+    };
+    let started = Instant::now();
+    let made = build(ctx.quiet || args.json, &scene, &options, &args.curvature)?;
+    let seconds = started.elapsed().as_secs_f64();
+    curvlod_io::write_glb(&args.output, &made.scene)?;
+    let mut split = Vec::new();
+    if args.split {
+        for k in 0..made.level_count() {
+            let path = level_path(&args.output, k);
+            curvlod_io::write_glb(&path, &made.level(&scene, k))?;
+            split.push(path.display().to_string());
+        }
+    }
+    let report = Report {
+        input: args.input.display().to_string(),
+        output: args.output.display().to_string(),
+        split,
+        curvature_weight: args.curvature.curvature_weight,
+        radius: &args.curvature.radius,
+        seconds,
+        meshes: &made.reports,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else if !ctx.quiet {
+        print_table(&report);
+    }
+    Ok(())
+}
+
+/// Builds the bundle with a progress bar per decimation run (unless `quiet`).
+pub fn build(
+    quiet: bool,
+    scene: &Scene,
+    options: &LodOptions,
+    curvature: &CurvatureArgs,
+) -> anyhow::Result<Bundle> {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0).with_style(
+            ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} triangles removed")
+                .expect("a valid template"),
+        )
+    };
+    let made = bundle::<anyhow::Error>(
+        scene,
+        options,
+        &mut |m, mesh| {
+            bar.set_message(format!("mesh {m}: curvature"));
+            curvature.importance(mesh)
+        },
+        &mut |m, p| {
+            bar.set_message(format!("mesh {m}: simplify"));
+            bar.set_length(p.input_triangles.saturating_sub(p.target_triangles) as u64);
+            bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
+        },
+    )?;
+    bar.finish_and_clear();
+    Ok(made)
+}
+
+/// `out.glb` → `out_LOD<k>.glb`.
+fn level_path(output: &Path, k: usize) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map_or("lod".into(), |s| s.to_string_lossy());
+    output.with_file_name(format!("{stem}_LOD{k}.glb"))
+}
+
+fn print_table(report: &Report) {
+    println!(
+        "{} → {} ({:.2} s, curvature weight {})",
+        report.input, report.output, report.seconds, report.curvature_weight
+    );
+    for mesh in report.meshes {
+        println!(
+            "mesh {}{}: simplify {:.2} s, measure {:.2} s",
+            mesh.mesh,
+            mesh.name
+                .as_deref()
+                .map(|n| format!(" ({n})"))
+                .unwrap_or_default(),
+            mesh.simplify_seconds,
+            mesh.measure_seconds
+        );
+        println!(
+            "  {:>5} {:>10} {:>12} {:>12} {:>12}",
+            "level", "triangles", "hausdorff", "rms", "coverage"
+        );
+        for (k, l) in mesh.levels.iter().enumerate() {
+            println!(
+                "  {:>5} {:>10} {:>12.3e} {:>12.3e} {:>12.3e}",
+                k, l.triangles, l.hausdorff, l.rms, l.coverage
+            );
+        }
+    }
+    for s in &report.split {
+        println!("wrote {s}");
+    }
+}
