@@ -1,1 +1,38 @@
-fn main() {}
+//! Three scales (R = 2 %, 5 %, 10 % of the longest side) on the real meshes in ../shared:
+//! the 199k-triangle turbine blade and the 97k-triangle horse. Skips when they are absent.
+//! The same run against pymeshlab: `peers/curvature_bench.py`.
+
+use std::path::Path;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use curvlod_curvature::{control_sphere, ControlSphereOptions};
+
+const MESHES: [(&str, &str); 2] = [
+    (
+        "turbineblade",
+        "/work/shared/meshes/vtk-data/Data/turbineblade.ply",
+    ),
+    ("horse", "/work/shared/meshes/common3d/data/horse/horse.ply"),
+];
+
+const RADII: [f64; 3] = [0.02, 0.05, 0.1];
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("control_sphere_3_scales");
+    group.sample_size(10);
+    for (name, path) in MESHES {
+        if !Path::new(path).exists() {
+            eprintln!("skipping {name}: {path} is not here");
+            continue;
+        }
+        let mesh = curvlod_io::read(path).expect("the shared meshes read").mesh;
+        let options = ControlSphereOptions::default();
+        group.bench_function(name, |b| {
+            b.iter(|| control_sphere(&mesh, &RADII, &options).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

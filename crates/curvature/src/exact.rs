@@ -160,7 +160,9 @@ fn build(tris: &[[DVec3; 3]], ids: &mut [u32], offset: u32, nodes: &mut Vec<Node
     };
     let axis = (max - min).max_position();
     let mid = ids.len() / 2;
-    ids.select_nth_unstable_by(mid, |&a, &b| centroid(a)[axis].total_cmp(&centroid(b)[axis]));
+    ids.select_nth_unstable_by(mid, |&a, &b| {
+        centroid(a)[axis].total_cmp(&centroid(b)[axis])
+    });
     let (left, right) = ids.split_at_mut(mid);
     build(tris, left, offset, nodes);
     let second = nodes.len() as u32;
@@ -221,7 +223,16 @@ fn polygon_ball_moments(poly: &[DVec3], r: f64) -> Moments {
     }
     let first = e1 * su + e2 * sw;
     let s1 = centre * a + first;
-    let outer = |x: DVec3, y: DVec3| [x.x * y.x, x.x * y.y, x.x * y.z, x.y * y.y, x.y * y.z, x.z * y.z];
+    let outer = |x: DVec3, y: DVec3| {
+        [
+            x.x * y.x,
+            x.x * y.y,
+            x.x * y.z,
+            x.y * y.y,
+            x.y * y.z,
+            x.z * y.z,
+        ]
+    };
     let cc = outer(centre, centre);
     let cf = outer(centre, first);
     let fc = outer(first, centre);

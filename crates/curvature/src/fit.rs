@@ -143,9 +143,7 @@ pub(crate) fn fit_plane(m: &Moments, fit: PlaneFit, vertex: DVec3) -> Option<Fit
                 yz + v.y * mu.z + mu.y * v.z + v.y * v.z,
                 zz + 2.0 * v.z * mu.z + v.z * v.z,
             );
-            let a = mat
-                .lu()
-                .solve(&nalgebra::Vector3::new(-s.x, -s.y, -s.z))?;
+            let a = mat.lu().solve(&nalgebra::Vector3::new(-s.x, -s.y, -s.z))?;
             let a = DVec3::new(a.x, a.y, a.z);
             let len = a.length();
             if !(len > 0.0) || !len.is_finite() {
@@ -168,14 +166,23 @@ mod tests {
     fn closed_form_matches_nalgebra_symmetric_eigen() {
         let mut s = 99u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         for _ in 0..500 {
             // A random symmetric positive semi-definite matrix M Mᵀ plus a thin direction.
             let m = nalgebra::Matrix3::from_fn(|_, _| rnd());
             let c = m * m.transpose();
-            let arr = [c[(0, 0)], c[(0, 1)], c[(0, 2)], c[(1, 1)], c[(1, 2)], c[(2, 2)]];
+            let arr = [
+                c[(0, 0)],
+                c[(0, 1)],
+                c[(0, 2)],
+                c[(1, 1)],
+                c[(1, 2)],
+                c[(2, 2)],
+            ];
             let eig = nalgebra::SymmetricEigen::new(c);
             let (i_min, _) = eig
                 .eigenvalues
@@ -190,7 +197,10 @@ mod tests {
                 continue;
             };
             for k in 0..3 {
-                assert!((l[k] - sorted[k]).abs() < 1e-9 * sorted[0], "{l:?} vs {sorted:?}");
+                assert!(
+                    (l[k] - sorted[k]).abs() < 1e-9 * sorted[0],
+                    "{l:?} vs {sorted:?}"
+                );
             }
             let v = eig.eigenvectors.column(i_min);
             let dot = (n.x * v[0] + n.y * v[1] + n.z * v[2]).abs();

@@ -137,7 +137,13 @@ impl BallGrid {
 
     /// The measure at the snapped vertex `v`; `model_vertex` is the vertex in lattice steps
     /// from the normalized model's origin (for the normal-equation form).
-    pub fn sample(&self, v: [i32; 3], model_vertex: DVec3, fit: PlaneFit, s: &mut Scratch) -> Sample {
+    pub fn sample(
+        &self,
+        v: [i32; 3],
+        model_vertex: DVec3,
+        fit: PlaneFit,
+        s: &mut Scratch,
+    ) -> Sample {
         let n = self.gather(v, s);
         let count = n as u32;
         let mut m = Moments {
@@ -165,7 +171,10 @@ impl BallGrid {
         }
         for i in 4 * chunks..n {
             let (x, y, z) = (xs[i] as f64, ys[i] as f64, zs[i] as f64);
-            for (a, v) in acc.iter_mut().zip([x, y, z, x * x, x * y, x * z, y * y, y * z, z * z]) {
+            for (a, v) in acc
+                .iter_mut()
+                .zip([x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+            {
                 a[0] += v;
             }
         }
@@ -204,7 +213,10 @@ impl BallGrid {
             lanes[0] += (d.abs() * sc + ROUND) - ROUND;
         }
         let abs_sum = ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) / sc;
-        let opt_plane = std::f64::consts::PI * self.radius_cells * self.radius_cells * p.normal.abs().element_sum();
+        let opt_plane = std::f64::consts::PI
+            * self.radius_cells
+            * self.radius_cells
+            * p.normal.abs().element_sum();
         let r = n as f64 / opt_plane;
         Sample {
             count,

@@ -284,7 +284,13 @@ pub fn control_sphere_with_progress(
     }
     let relative: Vec<f64> = radii
         .iter()
-        .map(|&r| if options.absolute { r * norm.scale as f64 } else { r })
+        .map(|&r| {
+            if options.absolute {
+                r * norm.scale as f64
+            } else {
+                r
+            }
+        })
         .collect();
     let order = spatial_order(&positions);
     let total = positions.len() * radii.len();
@@ -306,9 +312,14 @@ pub fn control_sphere_with_progress(
             .map(|(&radius, &r)| {
                 let start = Instant::now();
                 let samples = run.samples(|v, _| surface.sample(positions[v], r, options.fit));
-                run.scale(radius, r, None, &samples, |v, p| {
-                    (positions[v], p.normal, p.offset)
-                }, start)
+                run.scale(
+                    radius,
+                    r,
+                    None,
+                    &samples,
+                    |v, p| (positions[v], p.normal, p.offset),
+                    start,
+                )
             })
             .collect();
         return Ok(CurvatureField {
@@ -349,11 +360,18 @@ pub fn control_sphere_with_progress(
             });
             // Lattice steps back to the normalized model: one step is h·step_cells.
             let unit = h * grid.step_cells();
-            run.scale(radius, r, Some((d, h)), &samples, |v, p| {
-                let s = snapped(v);
-                let lattice = DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) - origin;
-                (lattice * unit, p.normal, p.offset * unit)
-            }, start)
+            run.scale(
+                radius,
+                r,
+                Some((d, h)),
+                &samples,
+                |v, p| {
+                    let s = snapped(v);
+                    let lattice = DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) - origin;
+                    (lattice * unit, p.normal, p.offset * unit)
+                },
+                start,
+            )
         })
         .collect();
     Ok(CurvatureField {

@@ -8,9 +8,12 @@
 //!
 //! The octree is built per triangle, top-down: a triangle starts at the deepest cell that
 //! holds its whole bounding box and descends only into the children it overlaps (exact
-//! separating-axis test, Akenine-Möller 2001), so only marked cells are ever subdivided.
-//! The overlapped finest cells, sorted by Morton code, then *are* the octree: the cells of a
-//! coarser depth `d` are the runs of equal `code >> 3(D − d)`.
+//! separating-axis test, Akenine-Möller 2001), so only marked cells are ever subdivided. In
+//! the last two levels the triangle is instead cut along the cell planes into its pieces per
+//! finest cell (exact too, and the pieces give the surface points). A cell is marked when a
+//! piece with area lies in it. The marked finest cells, sorted by Morton code, then *are* the
+//! octree: the cells of a coarser depth `d` are the runs of equal `code >> 3(D − d)`, and
+//! a coarse cell's point is the area-weighted mean of its children's.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -106,58 +109,93 @@ pub(crate) fn triangle_box_overlap(tri: &[DVec3; 3], center: DVec3, half: f64) -
     true
 }
 
-/// Clips the convex polygon `poly` to `lo <= p[axis]` (`keep_above`) or `p[axis] <= lo`.
-fn clip_axis(poly: &[DVec3], out: &mut Vec<DVec3>, axis: usize, plane: f64, keep_above: bool) {
-    out.clear();
-    let inside = |p: &DVec3| {
-        if keep_above {
-            p[axis] >= plane
-        } else {
-            p[axis] <= plane
+/// A convex polygon: a triangle clipped by the six planes of a box has at most 9 corners.
+#[derive(Clone, Copy)]
+struct Polygon {
+    v: [DVec3; 9],
+    n: usize,
+}
+
+impl Polygon {
+    fn triangle(t: &[DVec3; 3]) -> Polygon {
+        let mut v = [DVec3::ZERO; 9];
+        v[..3].copy_from_slice(t);
+        Polygon { v, n: 3 }
+    }
+
+    /// The part with `p[axis] >= plane` (`keep_above`) or `p[axis] <= plane`.
+    fn clip(&self, axis: usize, plane: f64, keep_above: bool) -> Polygon {
+        let mut out = Polygon {
+            v: [DVec3::ZERO; 9],
+            n: 0,
+        };
+        let inside = |p: &DVec3| {
+            if keep_above {
+                p[axis] >= plane
+            } else {
+                p[axis] <= plane
+            }
+        };
+        for i in 0..self.n {
+            let (a, b) = (self.v[i], self.v[(i + 1) % self.n]);
+            let (ia, ib) = (inside(&a), inside(&b));
+            if ia && out.n < 9 {
+                out.v[out.n] = a;
+                out.n += 1;
+            }
+            if ia != ib && out.n < 9 {
+                let t = (plane - a[axis]) / (b[axis] - a[axis]);
+                let mut p = a + (b - a) * t;
+                // The crossing lies on the plane; say so exactly, so that pieces on both
+                // sides of a cell boundary share it bit for bit.
+                p[axis] = plane;
+                out.v[out.n] = p;
+                out.n += 1;
+            }
         }
-    };
-    for (i, a) in poly.iter().enumerate() {
-        let b = &poly[(i + 1) % poly.len()];
-        let (ia, ib) = (inside(a), inside(b));
-        if ia {
-            out.push(*a);
+        out
+    }
+
+    /// The part inside the slab `lo <= p[axis] <= lo + width`.
+    fn slab(&self, axis: usize, lo: f64, width: f64) -> Polygon {
+        self.clip(axis, lo, true).clip(axis, lo + width, false)
+    }
+
+    fn range(&self, axis: usize) -> (f64, f64) {
+        self.v[..self.n]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[axis]), hi.max(p[axis]))
+            })
+    }
+
+    /// Area and area-weighted centroid sum (a fan of triangles).
+    fn area_moment(&self) -> (f64, DVec3) {
+        let mut area = 0.0;
+        let mut moment = DVec3::ZERO;
+        for k in 1..self.n.saturating_sub(1) {
+            let w = 0.5
+                * (self.v[k] - self.v[0])
+                    .cross(self.v[k + 1] - self.v[0])
+                    .length();
+            area += w;
+            moment += w * (self.v[0] + self.v[k] + self.v[k + 1]) / 3.0;
         }
-        if ia != ib {
-            let t = (plane - a[axis]) / (b[axis] - a[axis]);
-            let mut p = *a + (*b - *a) * t;
-            // The crossing lies on the plane; say so exactly, so that pieces on both sides of
-            // a cell boundary share it bit for bit.
-            p[axis] = plane;
-            out.push(p);
-        }
+        (area, moment)
     }
 }
 
-/// Area and area-weighted centroid sum of `tri` clipped to the cell `[c, c + 1]³`.
-fn clip_to_cell(tri: &[DVec3; 3], cell: [u32; 3]) -> (f64, DVec3) {
-    let mut a: Vec<DVec3> = Vec::with_capacity(12);
-    let mut b: Vec<DVec3> = Vec::with_capacity(12);
-    a.extend_from_slice(tri);
-    for axis in 0..3 {
-        let lo = cell[axis] as f64;
-        clip_axis(&a, &mut b, axis, lo, true);
-        clip_axis(&b, &mut a, axis, lo + 1.0, false);
-        if a.len() < 3 {
-            return (0.0, DVec3::ZERO);
-        }
-    }
-    let mut area = 0.0;
-    let mut moment = DVec3::ZERO;
-    for k in 1..a.len() - 1 {
-        let w = 0.5 * (a[k] - a[0]).cross(a[k + 1] - a[0]).length();
-        area += w;
-        moment += w * (a[0] + a[k] + a[k + 1]) / 3.0;
-    }
-    (area, moment)
-}
+/// Levels above the finest at which the octree descent hands over to slicing. Below a cell
+/// of 4³ finest cells, testing each child costs more than cutting the triangle into the cells
+/// it crosses (which the surface points need anyway): 13 separating axes per candidate child
+/// against one slab clip per marked cell. Measured on the turbine blade: 8× faster voxelization
+/// than descending to the finest level, with the same cells.
+const SLICE_LEVELS: u32 = 2;
 
-/// The finest cells `tri` overlaps, by top-down descent (see the module doc).
-fn overlapped_cells(tri: &[DVec3; 3], depth: u32, out: &mut Vec<u64>) {
+/// The surface pieces of `tri` in the finest cells: (Morton code, area, area-weighted centroid
+/// sum). Top-down octree descent with the separating-axis test (see the module doc) to cells
+/// `SLICE_LEVELS` above the finest, then the triangle is sliced into the finest cells.
+fn triangle_pieces(tri: &[DVec3; 3], depth: u32, out: &mut Vec<(u64, f64, DVec3)>) {
     let n = 1u32 << depth;
     let lo = tri[0].min(tri[1]).min(tri[2]);
     let hi = tri[0].max(tri[1]).max(tri[2]);
@@ -169,14 +207,22 @@ fn overlapped_cells(tri: &[DVec3; 3], depth: u32, out: &mut Vec<u64>) {
     let differ = (a[0] ^ b[0]) | (a[1] ^ b[1]) | (a[2] ^ b[2]);
     // The deepest level whose one cell holds the whole bounding box.
     let start = depth - (32 - differ.leading_zeros());
+    let slice_level = depth.saturating_sub(SLICE_LEVELS).max(start);
     let shift = depth - start;
     let mut stack = vec![(start, [a[0] >> shift, a[1] >> shift, a[2] >> shift])];
+    let whole = Polygon::triangle(tri);
     while let Some((level, c)) = stack.pop() {
-        if level == depth {
-            out.push(morton(c));
+        let size = (1u32 << (depth - level)) as f64;
+        if level == slice_level {
+            let min = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * size;
+            let mut piece = whole;
+            for axis in 0..3 {
+                piece = piece.slab(axis, min[axis], size);
+            }
+            slice(&piece, 0, [0; 3], out);
             continue;
         }
-        let child_size = (1u32 << (depth - level - 1)) as f64;
+        let child_size = size / 2.0;
         for k in 0..8u32 {
             let cc = [
                 2 * c[0] + (k & 1),
@@ -197,6 +243,31 @@ fn overlapped_cells(tri: &[DVec3; 3], depth: u32, out: &mut Vec<u64>) {
     }
 }
 
+/// Cuts `poly` along the integer planes of `axis` and the following axes into finest cells.
+fn slice(poly: &Polygon, axis: usize, mut cell: [u32; 3], out: &mut Vec<(u64, f64, DVec3)>) {
+    if poly.n < 3 {
+        return;
+    }
+    if axis == 3 {
+        let (area, moment) = poly.area_moment();
+        if area > MIN_PIECE_AREA {
+            out.push((morton(cell), area, moment));
+        }
+        return;
+    }
+    let (lo, hi) = poly.range(axis);
+    let (first, last) = (lo.floor().max(0.0) as u32, (hi.ceil() as u32).max(1) - 1);
+    for i in first..=last.max(first) {
+        cell[axis] = i;
+        let piece = if first == last {
+            *poly
+        } else {
+            poly.slab(axis, i as f64, 1.0)
+        };
+        slice(&piece, axis + 1, cell, out);
+    }
+}
+
 /// The marked cells at every depth in `depths` (each at most `depth`), for triangles given in
 /// finest cell units.
 pub(crate) fn voxelize(
@@ -205,26 +276,22 @@ pub(crate) fn voxelize(
     depths: &[u32],
     placement: PointPlacement,
 ) -> Vec<Level> {
-    let mut pairs: Vec<(u64, u32)> = triangles
+    let mut pieces: Vec<(u64, u32, f64, DVec3)> = triangles
         .par_iter()
         .enumerate()
         .flat_map_iter(|(t, tri)| {
             let mut cells = Vec::new();
-            overlapped_cells(tri, depth, &mut cells);
-            cells.into_iter().map(move |k| (k, t as u32))
+            triangle_pieces(tri, depth, &mut cells);
+            cells
+                .into_iter()
+                .map(move |(k, area, moment)| (k, t as u32, area, moment))
         })
         .collect();
-    pairs.par_sort_unstable();
-    let pieces: Vec<(f64, DVec3)> = pairs
-        .par_iter()
-        .map(|&(k, t)| clip_to_cell(&triangles[t as usize], unmorton(k)))
-        .collect();
+    // Sorting by (cell, triangle) fixes the summation order whatever the thread count.
+    pieces.par_sort_unstable_by_key(|p| (p.0, p.1));
     // Finest cells with a surface piece: (code, area, area-weighted centroid sum).
     let mut finest: Vec<(u64, f64, DVec3)> = Vec::new();
-    for (&(k, _), &(area, moment)) in pairs.iter().zip(&pieces) {
-        if area <= MIN_PIECE_AREA {
-            continue;
-        }
+    for &(k, _, area, moment) in &pieces {
         match finest.last_mut() {
             Some(last) if last.0 == k => {
                 last.1 += area;
@@ -297,7 +364,9 @@ mod tests {
         // and a clear separation must say "no".
         let mut s = 12345u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 * 3.0 - 1.0
         };
         let mut overlaps = 0;
@@ -307,35 +376,48 @@ mod tests {
                 DVec3::new(rnd(), rnd(), rnd()),
                 DVec3::new(rnd(), rnd(), rnd()),
             ];
-            let (area, _) = clip_to_cell(&tri, [0, 0, 0]);
+            let (area, _) = Polygon::triangle(&tri)
+                .slab(0, 0.0, 1.0)
+                .slab(1, 0.0, 1.0)
+                .slab(2, 0.0, 1.0)
+                .area_moment();
             let sat = triangle_box_overlap(&tri, DVec3::splat(0.5), 0.5);
             if area > 1e-9 {
                 assert!(sat, "{tri:?} has area {area} in the cell but SAT says no");
                 overlaps += 1;
             }
         }
-        assert!(overlaps > 100, "the sample must exercise overlaps, got {overlaps}");
-        // A triangle beside the cell, whose bounding box overlaps it: only the edge axes
-        // separate it.
-        let tri = [
-            DVec3::new(1.5, -0.5, 0.5),
-            DVec3::new(1.5, 1.5, 0.5),
-            DVec3::new(-0.5, 1.5, 0.5),
-        ];
-        assert!(!triangle_box_overlap(
-            &[tri[0] + DVec3::new(0.2, 0.2, 0.0), tri[1] + DVec3::new(0.2, 0.2, 0.0), tri[2] + DVec3::new(0.2, 0.2, 0.0)],
-            DVec3::splat(0.5),
-            0.5
-        ));
-        assert!(triangle_box_overlap(&tri, DVec3::splat(0.5), 0.5));
+        assert!(
+            overlaps > 100,
+            "the sample must exercise overlaps, got {overlaps}"
+        );
+        // Beside the cell's corner (1, 1) with an overlapping bounding box: only an edge axis
+        // separates it (the region x + y >= 2.2 at z = 0.5). Moved to x + y >= 1.8 it overlaps.
+        let beside = |c: f64| {
+            [
+                DVec3::new(c + 0.3, -0.3, 0.5),
+                DVec3::new(c + 0.3, c + 0.3, 0.5),
+                DVec3::new(-0.3, c + 0.3, 0.5),
+            ]
+        };
+        assert!(!triangle_box_overlap(&beside(2.2), DVec3::splat(0.5), 0.5));
+        assert!(triangle_box_overlap(&beside(1.8), DVec3::splat(0.5), 0.5));
     }
 
     #[test]
     fn a_plane_marks_one_layer_with_points_on_it() {
         // z = 2.5 (a cell centre plane), x and y over the whole root of depth 3.
         let tris = [
-            [DVec3::new(0.5, 0.5, 2.5), DVec3::new(7.5, 0.5, 2.5), DVec3::new(7.5, 7.5, 2.5)],
-            [DVec3::new(0.5, 0.5, 2.5), DVec3::new(7.5, 7.5, 2.5), DVec3::new(0.5, 7.5, 2.5)],
+            [
+                DVec3::new(0.5, 0.5, 2.5),
+                DVec3::new(7.5, 0.5, 2.5),
+                DVec3::new(7.5, 7.5, 2.5),
+            ],
+            [
+                DVec3::new(0.5, 0.5, 2.5),
+                DVec3::new(7.5, 7.5, 2.5),
+                DVec3::new(0.5, 7.5, 2.5),
+            ],
         ];
         let levels = voxelize(&tris, 3, &[3, 2], PointPlacement::Surface);
         assert_eq!(levels[0].cells.len(), 64);
