@@ -452,7 +452,7 @@ fn precheck(raw: &Value) -> Result<(), String> {
     for (m, mesh) in list(raw.get("meshes")).iter().enumerate() {
         for (p, primitive) in list(mesh.get("primitives")).iter().enumerate() {
             if let Some(position) = primitive.get("attributes").and_then(|a| a.get("POSITION")) {
-                if !position.as_u64().is_some_and(|i| (i as usize) < accessors) {
+                if position.as_u64().is_none_or(|i| (i as usize) >= accessors) {
                     return Err(format!(
                         "meshes[{m}].primitives[{p}].attributes.POSITION: {position} is not an accessor (there are {accessors})"
                     ));

@@ -23,7 +23,7 @@ struct Binary {
 
 impl Binary {
     fn view(&mut self, data: &[u8], target: Option<u32>) -> usize {
-        while self.bytes.len() % 4 != 0 {
+        while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         let mut v = json!({"buffer": 0, "byteOffset": self.bytes.len(), "byteLength": data.len()});
@@ -210,7 +210,7 @@ pub fn glb_bytes(scene: &Scene) -> Vec<u8> {
     list("images", images);
     list("accessors", std::mem::take(&mut bin.accessors));
     list("bufferViews", std::mem::take(&mut bin.views));
-    while bin.bytes.len() % 4 != 0 {
+    while !bin.bytes.len().is_multiple_of(4) {
         bin.bytes.push(0);
     }
     if !bin.bytes.is_empty() {
@@ -218,7 +218,7 @@ pub fn glb_bytes(scene: &Scene) -> Vec<u8> {
     }
     root.insert("scene".into(), json!(0));
     let mut json_chunk = Value::Object(root).to_string().into_bytes();
-    while json_chunk.len() % 4 != 0 {
+    while !json_chunk.len().is_multiple_of(4) {
         json_chunk.push(b' ');
     }
     let total = 12

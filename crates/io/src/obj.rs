@@ -212,11 +212,11 @@ fn tobj_error(path: &Path, text: &str, e: tobj::LoadError) -> Error {
 fn convert_material(m: tobj::Material) -> Material {
     Material {
         name: m.name,
-        diffuse: m.diffuse.map(|c| c.map(|x| x as f32)),
-        ambient: m.ambient.map(|c| c.map(|x| x as f32)),
-        specular: m.specular.map(|c| c.map(|x| x as f32)),
-        shininess: m.shininess.map(|x| x as f32),
-        opacity: m.dissolve.map(|x| x as f32),
+        diffuse: m.diffuse,
+        ambient: m.ambient,
+        specular: m.specular,
+        shininess: m.shininess,
+        opacity: m.dissolve,
         diffuse_texture: m.diffuse_texture,
         normal_texture: m.normal_texture,
     }

@@ -111,8 +111,8 @@ impl Scalar {
             Scalar::U16 => rd!(u16, 2),
             Scalar::I32 => rd!(i32, 4),
             Scalar::U32 => rd!(u32, 4),
-            Scalar::F32 => rd!(f32, 4) as i64,
-            Scalar::F64 => rd!(f64, 8) as i64,
+            Scalar::F32 => rd!(f32, 4),
+            Scalar::F64 => rd!(f64, 8),
         }
     }
 }
@@ -394,13 +394,13 @@ enum Faces {
     Strips,
 }
 
-/// Triangles gathered from face or strip elements, with the element row that made each.
+/// Triangles gathered from face or strip elements.
 struct Triangles {
     list: Vec<[u32; 3]>,
 }
 
 impl Triangles {
-    /// Adds one face or strip row; `check` validates every index first.
+    /// Adds one face or strip row whose indices have been checked.
     #[inline(always)]
     fn add(&mut self, mode: Faces, indices: &[i64]) {
         match mode {
@@ -560,7 +560,7 @@ fn read_ascii<'a>(
     vertices: &mut Vertices,
     triangles: &mut Triangles,
 ) -> Result<(), Error> {
-    let mut tokens = Tokens::new(bytes, header.body, header.body_line, false);
+    let mut tokens = Tokens::new(bytes, header.body, header.body_line);
     let mut vertex_count = 0;
     let mut indices: Vec<i64> = Vec::new();
     for e in &header.elements {

@@ -127,7 +127,7 @@ fn build(path: &Path, positions: Vec<Vec3>, binary: bool) -> Result<Model, Error
 }
 
 fn read_ascii(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
-    let mut tokens = Tokens::new(bytes, 0, 1, false);
+    let mut tokens = Tokens::new(bytes, 0, 1);
     let err = |line: usize, msg: String| {
         Error::new(path, Some(Location::Line(line)), ErrorKind::Malformed(msg))
     };

@@ -1,24 +1,17 @@
 //! A whitespace tokenizer over text that knows the line of every token, shared by the text
-//! readers (OFF, ascii PLY, ascii STL).
+//! readers (ascii PLY, ascii STL).
 
 /// Tokens of a text, with their 1-based line numbers.
 pub(crate) struct Tokens<'a> {
     bytes: &'a [u8],
     at: usize,
     line: usize,
-    /// Whether `#` starts a comment that runs to the end of the line (OFF).
-    hash_comments: bool,
 }
 
 impl<'a> Tokens<'a> {
     /// Tokens of `bytes` starting at byte `at`, which is on line `line`.
-    pub(crate) fn new(bytes: &'a [u8], at: usize, line: usize, hash_comments: bool) -> Self {
-        Tokens {
-            bytes,
-            at,
-            line,
-            hash_comments,
-        }
+    pub(crate) fn new(bytes: &'a [u8], at: usize, line: usize) -> Self {
+        Tokens { bytes, at, line }
     }
 
     /// The line the next token is on (or the last line, at the end).
@@ -35,11 +28,6 @@ impl<'a> Tokens<'a> {
                     self.at += 1;
                 }
                 b' ' | b'\t' | b'\r' | 0x0c => self.at += 1,
-                b'#' if self.hash_comments => {
-                    while self.bytes.get(self.at).is_some_and(|&c| c != b'\n') {
-                        self.at += 1;
-                    }
-                }
                 _ => break,
             }
         }
@@ -52,7 +40,7 @@ impl<'a> Tokens<'a> {
         while self
             .bytes
             .get(self.at)
-            .is_some_and(|&b| !b.is_ascii_whitespace() && !(self.hash_comments && b == b'#'))
+            .is_some_and(|&b| !b.is_ascii_whitespace())
         {
             self.at += 1;
         }
