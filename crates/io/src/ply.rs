@@ -2,10 +2,11 @@
 //! `tristrips` (as in the Stanford igea scan), extra per-vertex properties kept as scalars;
 //! and a binary little-endian writer.
 //!
-//! Hand-written rather than ply-rs-bw: ply-rs-bw builds a `HashMap<String, Property>` for every
-//! vertex and face, which measured about 1.1 M triangles/s on the 199k-triangle turbine blade,
-//! against the 5 M/s goal; it also has no `tristrips` support. Reading fixed-stride binary rows
-//! straight from the byte slice is what makes the goal (see `benches/read.rs`).
+//! Hand-written rather than ply-rs-bw: ply-rs-bw builds a map of named properties for every
+//! vertex and face row, and has no `tristrips` support. Reading fixed-stride binary rows
+//! straight from the byte slice, with a direct path for triangles, measured 4.3 M triangles/s
+//! (bunny, 69k) and 4.6 M/s (turbine blade, 199k) for read + weld in `benches/read.rs` on a
+//! shared 2-core machine; the weld is about a third of that time. ply-rs-bw was not measured.
 
 use std::io::Write;
 use std::path::Path;
