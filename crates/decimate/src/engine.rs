@@ -133,6 +133,8 @@ struct Engine<'m, Q> {
     scratch: Scratch,
     /// Room for one summed wedge attribute quadric, for [`Engine::evaluate`].
     attr_buf: Vec<f64>,
+    /// Whether any vertex is a movable border vertex (else no collapse removes one triangle).
+    has_border: bool,
 }
 
 /// Reused buffers.
@@ -262,6 +264,7 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             refusals: Refusals::default(),
             scratch: Scratch::default(),
             attr_buf: Vec::new(),
+            has_border: false,
             pos,
         };
         engine.init_quadrics(o.boundary_weight as f64);
@@ -369,6 +372,7 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
         for &v in &o.locked_vertices {
             self.kind[v as usize] = VertexKind::Locked;
         }
+        self.has_border = self.kind.contains(&VertexKind::Border);
     }
 
     fn classify(
@@ -895,6 +899,11 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             self.refusals = Refusals::default();
             let before = self.collapses;
             while self.live > self.target {
+                // One triangle to go needs a border collapse: a mesh without borders is done.
+                if self.live == self.target + 1 && !self.has_border {
+                    self.refusals.overshoot += 1;
+                    break;
+                }
                 let Some((a, b)) = self.queue.pop(&self.version) else {
                     break;
                 };
@@ -907,7 +916,13 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
                     }
                 }
             }
-            if self.collapses == before || self.refusals.invalid == 0 {
+            // Another pass can only help when validity checks refused something and more
+            // than one triangle is left to remove (one more needs a one-triangle collapse, at a
+            // border, which this pass has already looked at).
+            if self.collapses == before
+                || self.refusals.invalid == 0
+                || self.live < self.target + 2
+            {
                 break;
             }
         }

@@ -1,0 +1,205 @@
+//! `curvlod simplify`: quadric edge-collapse decimation of one mesh file, optionally guided by
+//! control-sphere curvature.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::bail;
+use clap::ArgGroup;
+use curvlod_decimate::{simplify_with_progress, SimplifyOptions, SimplifyReport, Target};
+use curvlod_io::{Model, Scene};
+use curvlod_mesh::Mesh;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::importance::CurvatureArgs;
+use crate::input;
+
+/// Runs shorter than this many input triangles get no progress bar: they finish in well under
+/// a second.
+const PROGRESS_MIN_TRIANGLES: usize = 100_000;
+
+/// Simplify a mesh by quadric edge collapse, keeping attributes, seams and borders.
+#[derive(clap::Args)]
+#[command(
+    group(ArgGroup::new("target").required(true).multiple(true).args(["ratio", "triangles", "max_error"])),
+    after_help = "Examples:
+  curvlod simplify bunny.ply -o bunny-10.ply --ratio 0.1
+  curvlod simplify scene.glb -o scene-lod.glb --triangles 5000 --curvature-weight 4
+  curvlod simplify scan.obj -o scan.obj.ply --max-error 0.001 --lock-border --json
+
+--max-error alone simplifies as far as the bound allows; with --ratio or --triangles it stops
+at whichever comes first. Output format follows the extension: .ply, .obj, .glb."
+)]
+pub struct Args {
+    /// The mesh file (OBJ, PLY, STL, OFF, glTF, GLB) or a built-in shape (`builtin:blob`, ...).
+    pub input: PathBuf,
+    /// Where to write the result (.ply, .obj or .glb); never the input itself.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Keep this fraction of the triangles (0..=1).
+    #[arg(long, conflicts_with = "triangles")]
+    pub ratio: Option<f32>,
+    /// Keep this many triangles.
+    #[arg(long)]
+    pub triangles: Option<usize>,
+    /// Largest collapse error allowed, as a fraction of the bounding-box diagonal.
+    #[arg(long)]
+    pub max_error: Option<f32>,
+    /// How curvature guides the collapses.
+    #[command(flatten)]
+    pub curvature: CurvatureArgs,
+    /// Keep every boundary vertex where it is.
+    #[arg(long)]
+    pub lock_border: bool,
+    /// Ignore normals, UVs and colours (and write positions only).
+    #[arg(long)]
+    pub no_attributes: bool,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `simplify` reports, as printed with `--json`.
+#[derive(Serialize)]
+struct Report {
+    input: String,
+    output: String,
+    input_triangles: usize,
+    target_triangles: usize,
+    triangles: usize,
+    collapses: usize,
+    max_error: f64,
+    stop: String,
+    curvature_weight: f32,
+    curvature_seconds: f64,
+    simplify_seconds: f64,
+}
+
+pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
+    input::check_not_input(&args.input, &args.output)?;
+    let format = OutputFormat::of(&args.output)?;
+    let model = input::load(&args.input)?;
+    let mesh = &model.mesh;
+    let started = Instant::now();
+    let importance = args.curvature.importance(mesh)?;
+    let curvature_seconds = started.elapsed().as_secs_f64();
+    let options = SimplifyOptions {
+        target: match (args.ratio, args.triangles) {
+            (Some(r), _) => Target::Ratio(r),
+            (None, Some(n)) => Target::Triangles(n),
+            (None, None) => Target::Triangles(0),
+        },
+        max_error: args.max_error,
+        lock_border: args.lock_border,
+        attributes: !args.no_attributes,
+        curvature_weight: args.curvature.curvature_weight,
+        importance,
+        ..SimplifyOptions::default()
+    };
+    let bar =
+        (!ctx.quiet && !args.json && mesh.triangle_count() >= PROGRESS_MIN_TRIANGLES).then(|| {
+            let bar = ProgressBar::new(0);
+            bar.set_style(
+                ProgressStyle::with_template("simplify {bar:40} {pos}/{len} triangles removed")
+                    .expect("a valid template"),
+            );
+            bar
+        });
+    let started = Instant::now();
+    let result = simplify_with_progress(mesh, &options, &mut |p| {
+        if let Some(bar) = &bar {
+            bar.set_length(p.input_triangles.saturating_sub(p.target_triangles) as u64);
+            bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
+        }
+    })?;
+    let simplify_seconds = started.elapsed().as_secs_f64();
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    format.write(&args.output, &result.mesh, &model)?;
+    let report = report(&args, &result.report, curvature_seconds, simplify_seconds);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else if !ctx.quiet {
+        println!(
+            "{} → {}: {} → {} triangles (target {}), largest collapse error {:.3e} of the diagonal, stopped: {}, {:.2} s",
+            report.input,
+            report.output,
+            report.input_triangles,
+            report.triangles,
+            report.target_triangles,
+            report.max_error,
+            report.stop,
+            report.simplify_seconds + report.curvature_seconds,
+        );
+    }
+    Ok(())
+}
+
+fn report(
+    args: &Args,
+    r: &SimplifyReport,
+    curvature_seconds: f64,
+    simplify_seconds: f64,
+) -> Report {
+    Report {
+        input: args.input.display().to_string(),
+        output: args.output.display().to_string(),
+        input_triangles: r.input_triangles,
+        target_triangles: r.target_triangles,
+        triangles: r.triangles,
+        collapses: r.collapses,
+        max_error: r.max_error,
+        stop: format!("{:?}", r.stop),
+        curvature_weight: args.curvature.curvature_weight,
+        curvature_seconds,
+        simplify_seconds,
+    }
+}
+
+/// The output formats there are writers for.
+enum OutputFormat {
+    Ply,
+    Obj,
+    Glb,
+}
+
+impl OutputFormat {
+    fn of(path: &Path) -> anyhow::Result<OutputFormat> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        Ok(match ext.as_str() {
+            "ply" => OutputFormat::Ply,
+            "obj" => OutputFormat::Obj,
+            "glb" => OutputFormat::Glb,
+            _ => bail!(
+                "cannot write {}: the output must end in .ply, .obj or .glb",
+                path.display()
+            ),
+        })
+    }
+
+    /// Writes `mesh` (the simplified `model.mesh`) atomically, with the input's materials for
+    /// OBJ and glTF, and for glTF its textures, samplers and images too.
+    fn write(&self, path: &Path, mesh: &Mesh, model: &Model) -> anyhow::Result<()> {
+        match self {
+            OutputFormat::Ply => curvlod_io::write_ply(path, mesh)?,
+            OutputFormat::Obj => curvlod_io::write_obj(path, mesh, &model.materials)?,
+            OutputFormat::Glb => {
+                let source = model.scene.clone().unwrap_or_default();
+                let mut scene = Scene::from_mesh(mesh, source.materials)?;
+                scene.textures = source.textures;
+                scene.samplers = source.samplers;
+                scene.images = source.images;
+                scene.extensions_used = source.extensions_used;
+                scene.extensions_required = source.extensions_required;
+                curvlod_io::write_glb(path, &scene)?
+            }
+        }
+        Ok(())
+    }
+}
