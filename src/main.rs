@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod cmd;
+mod importance;
+mod input;
 
 /// Curvature-guided mesh simplification and LOD chains.
 #[derive(Parser)]
@@ -21,8 +23,11 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Info(cmd::info::Args),
+    Curvature(cmd::curvature::Args),
     Simplify(cmd::simplify::Args),
     Compare(cmd::compare::Args),
+    Lod(cmd::lod::Args),
+    Demo(cmd::demo::Args),
 }
 
 fn main() -> ExitCode {
@@ -30,8 +35,11 @@ fn main() -> ExitCode {
     let ctx = cmd::Context { quiet: cli.quiet };
     let result = match cli.command {
         Command::Info(args) => cmd::info::run(&ctx, args),
+        Command::Curvature(args) => cmd::curvature::run(&ctx, args),
         Command::Simplify(args) => cmd::simplify::run(&ctx, args),
         Command::Compare(args) => cmd::compare::run(&ctx, args),
+        Command::Lod(args) => cmd::lod::run(&ctx, args),
+        Command::Demo(args) => cmd::demo::run(&ctx, args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,7 +1,10 @@
 //! One module per subcommand. Each has an `Args` (clap) and a `run`.
 
 pub mod compare;
+pub mod curvature;
+pub mod demo;
 pub mod info;
+pub mod lod;
 pub mod simplify;
 
 /// Options every subcommand shares.
