@@ -201,7 +201,7 @@ fn polygon_ball_moments(poly: &[DVec3], r: f64) -> Moments {
         normal += poly[i].cross(poly[(i + 1) % poly.len()]);
     }
     let len = normal.length();
-    if !(len > 0.0) {
+    if !(len.is_finite() && len > 0.0) {
         return Moments::default();
     }
     let m = normal / len;
@@ -218,7 +218,7 @@ fn polygon_ball_moments(poly: &[DVec3], r: f64) -> Moments {
         .map(|&p| [(p - centre).dot(e1), (p - centre).dot(e2)])
         .collect();
     let [a, su, sw, suu, suw, sww] = disc_polygon_moments(&flat, rho);
-    if !(a > 0.0) {
+    if !(a.is_finite() && a > 0.0) {
         return Moments::default();
     }
     let first = e1 * su + e2 * sw;

@@ -53,7 +53,7 @@ const RANK_TOLERANCE: f64 = 1e-8;
 /// is not separated from the middle one or the matrix is isotropic.
 pub(crate) fn smallest_eigenvector(c: [f64; 6]) -> Option<([f64; 3], DVec3)> {
     let scale = c.iter().fold(0.0f64, |m, &x| m.max(x.abs()));
-    if !(scale > 0.0) || !scale.is_finite() {
+    if !(scale.is_finite() && scale > 0.0) {
         return None;
     }
     let [a00, a01, a02, a11, a12, a22] = c.map(|x| x / scale);
@@ -86,7 +86,7 @@ pub(crate) fn smallest_eigenvector(c: [f64; 6]) -> Option<([f64; 3], DVec3)> {
         }
     }
     let len = best.length();
-    if !(len > 0.0) {
+    if !(len.is_finite() && len > 0.0) {
         return None;
     }
     Some(([l1 * scale, l2 * scale, l3 * scale], best / len))
@@ -96,7 +96,7 @@ pub(crate) fn smallest_eigenvector(c: [f64; 6]) -> Option<([f64; 3], DVec3)> {
 /// than 3 points, rank < 2, or a singular normal-equation system). `vertex` is the vertex in
 /// the coordinates of the normal-equation form (only that form uses it).
 pub(crate) fn fit_plane(m: &Moments, fit: PlaneFit, vertex: DVec3) -> Option<FittedPlane> {
-    if !(m.n > 0.0) {
+    if !(m.n.is_finite() && m.n > 0.0) {
         return None;
     }
     let mu = m.s1 / m.n;
@@ -146,7 +146,7 @@ pub(crate) fn fit_plane(m: &Moments, fit: PlaneFit, vertex: DVec3) -> Option<Fit
             let a = mat.lu().solve(&nalgebra::Vector3::new(-s.x, -s.y, -s.z))?;
             let a = DVec3::new(a.x, a.y, a.z);
             let len = a.length();
-            if !(len > 0.0) || !len.is_finite() {
+            if !(len.is_finite() && len > 0.0) {
                 return None;
             }
             // a·(v + q) + 1 = 0  ⇔  n·q = −(a·v + 1)/|a|.

@@ -155,6 +155,8 @@ impl BallGrid {
         let (xs, ys, zs) = (&s.x[..n], &s.y[..n], &s.z[..n]);
         let chunks = n / 4;
         for c in 0..chunks {
+            // One lane per index: the nine accumulators are indexed together.
+            #[allow(clippy::needless_range_loop)]
             for l in 0..4 {
                 let i = 4 * c + l;
                 let (x, y, z) = (xs[i] as f64, ys[i] as f64, zs[i] as f64);

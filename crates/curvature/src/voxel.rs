@@ -81,12 +81,10 @@ fn unmorton(k: u64) -> [u32; 3] {
 /// products. Closed sets: touching counts as overlapping.
 pub(crate) fn triangle_box_overlap(tri: &[DVec3; 3], center: DVec3, half: f64) -> bool {
     let v = [tri[0] - center, tri[1] - center, tri[2] - center];
-    for k in 0..3 {
-        let lo = v[0][k].min(v[1][k]).min(v[2][k]);
-        let hi = v[0][k].max(v[1][k]).max(v[2][k]);
-        if lo > half || hi < -half {
-            return false;
-        }
+    let lo = v[0].min(v[1]).min(v[2]);
+    let hi = v[0].max(v[1]).max(v[2]);
+    if lo.cmpgt(DVec3::splat(half)).any() || hi.cmplt(DVec3::splat(-half)).any() {
+        return false;
     }
     let e = [v[1] - v[0], v[2] - v[1], v[0] - v[2]];
     let normal = e[0].cross(e[1]);

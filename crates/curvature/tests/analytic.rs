@@ -100,7 +100,7 @@ fn a_cylinder_gives_0_1034_r_over_r() {
             .filter(|&v| {
                 let p = mesh.positions()[v];
                 let rho = (p.x * p.x + p.y * p.y).sqrt();
-                (rho - radius as f32).abs() < 1e-4 && p.z.abs() < 0.5 - r as f32 - 0.02
+                (rho - radius).abs() < 1e-4 && p.z.abs() < 0.5 - r as f32 - 0.02
             })
             .collect();
         assert!(side.len() > 1000);
