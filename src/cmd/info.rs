@@ -48,11 +48,37 @@ struct Info {
     euler_characteristic: i64,
     genus: Option<i64>,
     watertight: bool,
+    /// For glTF: the scene around the meshes.
+    scene: Option<SceneInfo>,
+}
+
+/// What a glTF scene holds besides geometry.
+#[derive(Serialize)]
+struct SceneInfo {
+    nodes: usize,
+    meshes: usize,
+    primitives: usize,
+    /// Mesh instances the node tree places (the counts above take each mesh once).
+    instances: usize,
+    materials: usize,
+    textures: usize,
+    images: usize,
+    extensions_used: Vec<String>,
 }
 
 pub fn run(_ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     let model = input::load(&args.input)?;
-    let mesh = &model.mesh;
+    // A glTF scene is counted mesh by mesh, each once in its own space, as the file stores
+    // it: the instances a node tree places would double every shared edge and vertex.
+    let stored = match &model.scene {
+        Some(scene) => Some(
+            scene
+                .merged_meshes()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", args.input.display()))?,
+        ),
+        None => None,
+    };
+    let mesh = stored.as_ref().unwrap_or(&model.mesh);
     let topo = mesh.topology_report();
     let bbox = mesh
         .bounding_box()
@@ -89,6 +115,16 @@ pub fn run(_ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         euler_characteristic: topo.euler_characteristic,
         genus: topo.genus,
         watertight: topo.watertight,
+        scene: model.scene.as_ref().map(|s| SceneInfo {
+            nodes: s.nodes.len(),
+            meshes: s.meshes.len(),
+            primitives: s.meshes.iter().map(|m| m.primitives.len()).sum(),
+            instances: s.instances().len(),
+            materials: s.materials.len(),
+            textures: s.textures.len(),
+            images: s.images.len(),
+            extensions_used: s.extensions_used.clone(),
+        }),
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&info)?);
@@ -148,6 +184,15 @@ pub fn run(_ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     ];
     for (k, v) in rows {
         println!("{k:<22} {v}");
+    }
+    if let Some(s) = &info.scene {
+        println!(
+            "{:<22} {} nodes, {} meshes, {} primitives, {} instances, {} materials, {} textures, {} images",
+            "glTF scene", s.nodes, s.meshes, s.primitives, s.instances, s.materials, s.textures, s.images
+        );
+        if !s.extensions_used.is_empty() {
+            println!("{:<22} {}", "extensions used", s.extensions_used.join(", "));
+        }
     }
     Ok(())
 }

@@ -107,13 +107,27 @@ pub fn write_atomic(
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let temp = tempfile::NamedTempFile::new_in(dir).map_err(fail)?;
+    let temp = temp_file(dir).map_err(fail)?;
     let mut out = BufWriter::new(temp.reopen().map_err(fail)?);
     write(&mut out).map_err(fail)?;
     out.flush().map_err(fail)?;
     drop(out);
     temp.persist(path).map_err(|e| fail(e.error))?;
     Ok(())
+}
+
+/// A temporary file in `dir` for [`write_atomic`]. On Unix it is created with mode 0666 less
+/// the umask, as any new file would be: the default of temporary files, 0600, would make every
+/// mesh we write unreadable to other users once renamed into place.
+fn temp_file(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".curvlod-").suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    builder.tempfile_in(dir)
 }
 
 /// True when `a` and `b` name the same existing file (through links, `..` or another

@@ -1,0 +1,175 @@
+//! End-to-end tests of the `curvlod` binary: exit codes, error messages, JSON output, and the
+//! rule that an output never overwrites its input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn curvlod(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_curvlod"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn info_on_a_builtin_shape_reports_its_topology_as_json() {
+    let o = curvlod(&["info", "builtin:torus", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["triangles"], 9216);
+    assert_eq!(info["genus"], 1);
+    assert_eq!(info["euler_characteristic"], 0);
+    assert_eq!(info["watertight"], true);
+    assert_eq!(info["boundary_edges"], 0);
+}
+
+#[test]
+fn usage_errors_exit_with_2() {
+    assert_eq!(curvlod(&[]).status.code(), Some(2));
+    assert_eq!(curvlod(&["info"]).status.code(), Some(2));
+    assert_eq!(curvlod(&["frobnicate"]).status.code(), Some(2));
+    assert_eq!(
+        curvlod(&["simplify", "builtin:blob", "-o", "x.ply"])
+            .status
+            .code(),
+        Some(2),
+        "simplify needs a target"
+    );
+}
+
+#[test]
+fn a_bad_file_exits_with_1_and_names_the_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.obj");
+    std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    let o = curvlod(&["info", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("bad.obj") && e.contains("line 4"), "{e}");
+    let missing = curvlod(&["info", "/nonexistent/mesh.ply"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("/nonexistent/mesh.ply"));
+    let unknown = curvlod(&["info", "builtin:teapot"]);
+    assert_eq!(unknown.status.code(), Some(1));
+    assert!(stderr(&unknown).contains("blob"), "lists the built-ins");
+}
+
+#[test]
+fn an_output_never_overwrites_the_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("sphere.ply");
+    let o = curvlod(&[
+        "simplify",
+        "builtin:sphere",
+        "-o",
+        input.to_str().unwrap(),
+        "--ratio",
+        "0.5",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(&input).unwrap();
+    for args in [
+        vec![
+            "simplify",
+            input.to_str().unwrap(),
+            "-o",
+            input.to_str().unwrap(),
+            "--ratio",
+            "0.5",
+        ],
+        vec![
+            "lod",
+            input.to_str().unwrap(),
+            "-o",
+            input.to_str().unwrap(),
+        ],
+    ] {
+        let o = curvlod(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains("overwrite"), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+}
+
+#[test]
+fn simplify_reaches_its_target_and_writes_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["ply", "obj", "glb"] {
+        let out = dir.path().join(format!("blob.{ext}"));
+        let o = curvlod(&[
+            "simplify",
+            "builtin:blob",
+            "-o",
+            out.to_str().unwrap(),
+            "--triangles",
+            "2000",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(report["triangles"], 2000, "{report}");
+        let back = curvlod(&["info", out.to_str().unwrap(), "--json"]);
+        let info: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
+        assert_eq!(info["triangles"], 2000);
+        assert_eq!(info["genus"], 0, "the blob stays a closed sphere");
+    }
+    // No temporary files are left beside the outputs.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| Path::new(n)
+            .extension()
+            .is_some_and(|e| e == "ply" || e == "obj" || e == "glb" || e == "mtl")),
+        "{names:?}"
+    );
+}
+
+#[test]
+fn outputs_are_readable_by_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid.ply");
+    let o = curvlod(&[
+        "simplify",
+        "builtin:grid",
+        "-o",
+        out.to_str().unwrap(),
+        "--ratio",
+        "0.5",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&out).unwrap().permissions().mode();
+        assert_eq!(
+            mode & 0o044,
+            0o044,
+            "mode {mode:o}: a mesh file is not a secret"
+        );
+    }
+}
+
+#[test]
+fn quiet_prints_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cube.glb");
+    let o = curvlod(&[
+        "lod",
+        "builtin:cube",
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--ratios",
+        "1,0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.is_empty() && o.stderr.is_empty());
+}
