@@ -11,13 +11,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context as _};
-use curvlod_curvature::{control_sphere, Combine, ControlSphereOptions, CurvatureField};
 use curvlod_decimate::{simplify, SimplifyOptions, Target};
 use curvlod_mesh::Mesh;
 use curvlod_metrics::{Comparison, MetricsOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+use crate::importance::CurvatureArgs;
 use crate::input;
 
 /// Compare plain and curvature-guided decimation (and the peers) on one model.
@@ -65,7 +65,11 @@ pub struct Args {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Random surface samples per mesh for the metrics (on top of vertices and edges).
+    /// The peers to run (peers.py's names), with --peers.
+    #[arg(long, value_delimiter = ',', default_value = peers::METHODS)]
+    pub peer_methods: Vec<String>,
+    /// Random surface samples per mesh for the metrics, and as many edge samples (on top of
+    /// the vertices).
     #[arg(long, default_value_t = MetricsOptions::default().samples)]
     pub samples: usize,
     /// The side of each picture in pixels.
@@ -77,10 +81,12 @@ pub struct Args {
     pub curvature_colors: bool,
 }
 
-/// The default λ. TODO(measure): set from BENCHMARKS.md.
+/// The default λ. No λ is best everywhere (BENCHMARKS.md, "Curvature-guided vs plain"); at 1
+/// the RMS distance stays within a few percent of plain on every scan measured while the
+/// Hausdorff distance of coarse organic levels drops by up to a quarter.
 const DEFAULT_CURVATURE_WEIGHT: f32 = 1.0;
-/// The default radii.
-const DEFAULT_RADII: &str = "0.02,0.05";
+/// The default radii, those of `simplify` and `lod`.
+const DEFAULT_RADII: &str = "0.02,0.05,0.1";
 
 /// The method names curvlod's own runs carry in the report.
 pub const PLAIN: &str = "curvlod-plain";
@@ -178,19 +184,18 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         )
     };
 
-    let (field, curvature_seconds) = if guided {
-        progress.set_message("curvature");
-        let start = Instant::now();
-        let field = curvature_field(&mesh, &args.radius, args.absolute)?;
+    progress.set_message("curvature");
+    let start = Instant::now();
+    let importance = CurvatureArgs {
+        curvature_weight: args.curvature_weight,
+        radius: args.radius.clone(),
+        absolute: args.absolute,
+    }
+    .importance(&mesh)?;
+    let curvature_seconds = start.elapsed().as_secs_f64();
+    if guided {
         progress.inc(1);
-        (Some(field), start.elapsed().as_secs_f64())
-    } else {
-        (None, 0.0)
-    };
-    let importance = field
-        .as_ref()
-        .map(|f| f.importance(Combine::Max))
-        .unwrap_or_default();
+    }
 
     let mut results = Vec::new();
     for &ratio in &args.ratio {
@@ -246,6 +251,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
 
     let options = MetricsOptions {
         samples: args.samples,
+        edge_samples: args.samples,
         ..MetricsOptions::default()
     };
     let mut rows = Vec::with_capacity(results.len());
@@ -319,19 +325,6 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// The control-sphere field at `radii`, as the decimator's importance needs it.
-pub fn curvature_field(
-    mesh: &Mesh,
-    radii: &[f64],
-    absolute: bool,
-) -> anyhow::Result<CurvatureField> {
-    let options = ControlSphereOptions {
-        absolute,
-        ..ControlSphereOptions::default()
-    };
-    control_sphere(mesh, radii, &options).context("cannot compute the curvature field")
 }
 
 fn check(args: &Args) -> anyhow::Result<()> {

@@ -14,9 +14,9 @@ use super::{Args, Simplification};
 /// The exit code with which peers.py and setup.sh say that Python or a package is missing.
 const MISSING: i32 = 3;
 
-/// The methods compare runs (peers.py's names); meshoptimizer is left out, as it is a speed
-/// anchor rather than a fidelity peer.
-const METHODS: &str = "fast-simplification,fast-simplification-border,pymeshlab-default,\
+/// The methods compare runs by default (peers.py's names); meshoptimizer is left out, as it
+/// is a speed anchor rather than a fidelity peer.
+pub const METHODS: &str = "fast-simplification,fast-simplification-border,pymeshlab-default,\
                        pymeshlab-quality,pymeshlab-curvature";
 
 /// What a peers run produced.
@@ -80,7 +80,7 @@ pub fn run(
         .arg("--triangles")
         .arg(counts.join(","))
         .arg("--methods")
-        .arg(METHODS)
+        .arg(args.peer_methods.join(","))
         .arg("--out")
         .arg(work.path())
         .arg("--quiet")

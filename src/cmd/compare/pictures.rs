@@ -21,6 +21,9 @@ const LEFT: u32 = 118;
 /// about 40 pixels a triangle the edges would cover most of the surface.
 const PIXELS_PER_TRIANGLE_FOR_EDGES: u32 = 40;
 
+/// One distance of a report row.
+type Measure = fn(&super::Row) -> f64;
+
 /// The error plot: symmetric Hausdorff and RMS distance against the triangle count, one line
 /// per method, both axes logarithmic.
 pub fn error_plot(report: &Report) -> anyhow::Result<Vec<u8>> {
@@ -30,7 +33,7 @@ pub fn error_plot(report: &Report) -> anyhow::Result<Vec<u8>> {
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (width, height)).into_drawing_area();
         let panels = root.split_evenly((1, 2));
-        let measures: [(&str, fn(&super::Row) -> f64); 2] = [
+        let measures: [(&str, Measure); 2] = [
             ("symmetric Hausdorff distance", |r| r.hausdorff),
             ("symmetric RMS distance", |r| r.rms),
         ];
@@ -215,8 +218,11 @@ pub fn side_by_side(
     }
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (width, height)).into_drawing_area();
-        let title = ("sans-serif", 15).into_font().color(&BLACK);
-        let caption = ("sans-serif", 12).into_font().color(&BLACK);
+        // Method names must fit one picture's width (`fast-simplification-border` is 26 letters).
+        let title = ("sans-serif", (size as f64 / 13.0).clamp(9.0, 15.0))
+            .into_font()
+            .color(&BLACK);
+        let caption = ("sans-serif", 11).into_font().color(&BLACK);
         let at =
             |column: u32, row: u32| ((LEFT + column * size) as i32, (HEADER + row * size) as i32);
         let (x, y) = at(0, 0);
@@ -242,16 +248,20 @@ pub fn side_by_side(
             let column = 1 + methods.iter().position(|m| *m == r.method).expect("listed") as u32;
             let row = ratios.iter().position(|&x| x == r.ratio).expect("listed") as u32;
             let (x, y) = at(column, row);
-            root.draw(&Text::new(
-                format!(
-                    "{} tris  H {:.3}%  RMS {:.4}%",
-                    r.triangles,
-                    r.hausdorff * 100.0,
-                    r.rms * 100.0
-                ),
-                (x + 6, y + size as i32 - 16),
-                caption.clone(),
-            ))?;
+            // Two short lines: one long line would run into the next picture.
+            for (i, line) in [
+                format!("{} triangles", r.triangles),
+                format!("H {:.3}%  RMS {:.4}%", r.hausdorff * 100.0, r.rms * 100.0),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                root.draw(&Text::new(
+                    line,
+                    (x + 4, y + size as i32 - 28 + 13 * i as i32),
+                    caption.clone(),
+                ))?;
+            }
         }
         root.present()?;
     }
