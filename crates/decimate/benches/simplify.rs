@@ -8,7 +8,10 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use curvlod_decimate::{simplify, SimplifyOptions, Target};
 
 const MESHES: [(&str, &str); 3] = [
-    ("turbineblade", "/work/shared/meshes/vtk-data/Data/turbineblade.ply"),
+    (
+        "turbineblade",
+        "/work/shared/meshes/vtk-data/Data/turbineblade.ply",
+    ),
     ("horse", "/work/shared/meshes/common3d/data/horse/horse.ply"),
     ("bunny", "/work/shared/meshes/draco/testdata/bun_zipper.ply"),
 ];

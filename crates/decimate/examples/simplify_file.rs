@@ -8,11 +8,15 @@
 
 use std::time::Instant;
 
-use curvlod_decimate::{simplify, simplify_with_indexed_queue, SimplifyOptions, Target};
+use curvlod_decimate::{simplify, SimplifyOptions, Target};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let flag = |name: &str| args.iter().position(|a| a == name).map(|i| args[i + 1].clone());
+    let flag = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .map(|i| args[i + 1].clone())
+    };
     let free: Vec<&String> = args
         .iter()
         .enumerate()
@@ -20,7 +24,10 @@ fn main() {
         .map(|(_, a)| a)
         .collect();
     let (input, ratio) = match free.as_slice() {
-        [input, ratio, ..] => (input.as_str(), ratio.parse::<f32>().expect("RATIO is a number")),
+        [input, ratio, ..] => (
+            input.as_str(),
+            ratio.parse::<f32>().expect("RATIO is a number"),
+        ),
         _ => {
             eprintln!("usage: simplify_file IN RATIO [OUT.ply] [--repeat K]");
             std::process::exit(2);
@@ -36,12 +43,7 @@ fn main() {
     let mut last = None;
     for _ in 0..repeat.max(1) {
         let start = Instant::now();
-        let out = if args.iter().any(|a| a == "--indexed") {
-            simplify_with_indexed_queue(&mesh, &options)
-        } else {
-            simplify(&mesh, &options)
-        }
-        .expect("valid options");
+        let out = simplify(&mesh, &options).expect("valid options");
         times.push(start.elapsed().as_secs_f64());
         last = Some(out);
     }

@@ -87,7 +87,14 @@ pub(crate) fn assemble(
 ) -> Result<Mesh, MeshError> {
     const NONE: u32 = u32::MAX;
     let mut pos_map = vec![NONE; mesh.vertex_count()];
-    let mut wedge_map = vec![NONE; if attributes.is_some() { mesh.wedge_count() } else { 0 }];
+    let mut wedge_map = vec![
+        NONE;
+        if attributes.is_some() {
+            mesh.wedge_count()
+        } else {
+            0
+        }
+    ];
     let mut kept_pos: Vec<u32> = Vec::new();
     let mut kept_wedges: Vec<u32> = Vec::new();
     let mut triangles = Vec::new();
@@ -132,7 +139,9 @@ pub(crate) fn assemble(
         triangles,
         wedge_positions,
         corners,
-        attributes: attributes.map(|a| a.select(&kept_wedges)).unwrap_or_default(),
+        attributes: attributes
+            .map(|a| a.select(&kept_wedges))
+            .unwrap_or_default(),
         materials,
         scalars,
     })

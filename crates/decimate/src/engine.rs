@@ -254,7 +254,9 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             attr: None,
             live,
             target,
-            max_error_sq: o.max_error.map_or(f64::INFINITY, |e| (e as f64) * (e as f64)),
+            max_error_sq: o
+                .max_error
+                .map_or(f64::INFINITY, |e| (e as f64) * (e as f64)),
             cos_max_turn: (o.max_normal_change_degrees as f64).to_radians().cos(),
             min_quality: o.min_quality as f64,
             record: CollapseRecord::default(),
@@ -598,10 +600,7 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
         let t = self.tris[f as usize];
         let old = t.map(|x| self.pos[x as usize]);
         let new = t.map(|x| if x == v { p } else { self.pos[x as usize] });
-        let (n_old, n_new) = (
-            cross(old[0], old[1], old[2]),
-            cross(new[0], new[1], new[2]),
-        );
+        let (n_old, n_new) = (cross(old[0], old[1], old[2]), cross(new[0], new[1], new[2]));
         let scale = (n_old.length_squared() * n_new.length_squared()).sqrt();
         if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
             return false;
@@ -718,8 +717,6 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
                 }
             }
         }
-        // The apexes are neighbours too: their edges to `r` go when it does.
-        s.nbr_r.extend_from_slice(apexes);
         Ok(())
     }
 
@@ -733,7 +730,10 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             }
             for &x in &t {
                 if x != r && x != k {
-                    let (st, n) = (self.fstart[x as usize] as usize, self.fcount[x as usize] as usize);
+                    let (st, n) = (
+                        self.fstart[x as usize] as usize,
+                        self.fcount[x as usize] as usize,
+                    );
                     let list = &mut self.frefs[st..st + n];
                     if let Some(i) = list.iter().position(|&g| g == f) {
                         list.swap(i, n - 1);
@@ -819,14 +819,12 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             plan.error_sq.sqrt() as f32,
         );
         self.collapses += 1;
-        // Edges of the removed vertex are gone; those of the kept vertex have new costs.
-        for &x in &s.nbr_r {
-            self.queue.forget(x.min(r), x.max(r));
-        }
-        self.queue.forget(r.min(k), r.max(k));
+        // The removed vertex's edges went stale with its version; the kept vertex's edges get
+        // new costs.
         s.nbr_k.clear();
         for &f in self.faces(k) {
-            s.nbr_k.extend(self.tris[f as usize].iter().filter(|&&x| x != k));
+            s.nbr_k
+                .extend(self.tris[f as usize].iter().filter(|&&x| x != k));
         }
         s.nbr_k.sort_unstable();
         s.nbr_k.dedup();
@@ -840,12 +838,9 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
         let mut buf = std::mem::take(&mut self.attr_buf);
         let plan = self.evaluate(lo, hi, &mut buf);
         self.attr_buf = buf;
-        match plan {
-            Some(plan) => {
-                let stamp = self.version[lo as usize].wrapping_add(self.version[hi as usize]);
-                self.queue.set(lo, hi, plan.priority as f32, stamp);
-            }
-            None => self.queue.forget(lo, hi),
+        if let Some(plan) = plan {
+            let stamp = self.version[lo as usize].wrapping_add(self.version[hi as usize]);
+            self.queue.set(lo, hi, plan.priority as f32, stamp);
         }
     }
 
@@ -911,7 +906,7 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
                 let plan = self.evaluate(a, b, &mut buf);
                 self.attr_buf = buf;
                 if let Some(plan) = plan {
-                    if self.try_collapse(&plan) && self.collapses % PROGRESS_EVERY == 0 {
+                    if self.try_collapse(&plan) && self.collapses.is_multiple_of(PROGRESS_EVERY) {
                         report(self.live);
                     }
                 }
@@ -919,9 +914,7 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             // Another pass can only help when validity checks refused something and more
             // than one triangle is left to remove (one more needs a one-triangle collapse, at a
             // border, which this pass has already looked at).
-            if self.collapses == before
-                || self.refusals.invalid == 0
-                || self.live < self.target + 2
+            if self.collapses == before || self.refusals.invalid == 0 || self.live < self.target + 2
             {
                 break;
             }

@@ -74,9 +74,8 @@ mod tests {
 
     #[test]
     fn pinned_vertices_never_move_and_everything_may_land_on_them() {
-        for from in 0..5 {
-            assert!(!CAN_COLLAPSE[VertexKind::Locked.index()][from]);
-            assert!(!CAN_COLLAPSE[VertexKind::Complex.index()][from]);
+        for pinned in [VertexKind::Locked, VertexKind::Complex] {
+            assert!(CAN_COLLAPSE[pinned.index()].iter().all(|&can| !can));
         }
         for from in [VertexKind::Manifold, VertexKind::Border, VertexKind::Seam] {
             assert!(CAN_COLLAPSE[from.index()][VertexKind::Locked.index()]);

@@ -249,17 +249,6 @@ pub fn simplify_with_progress(
     engine::run::<queue::LazyHeap>(mesh, options, progress)
 }
 
-/// [`simplify`] with the `priority-queue` crate's indexed heap instead of the lazy heap, for
-/// the queue benchmark (temporary: the slower of the two goes once measured).
-#[doc(hidden)]
-pub fn simplify_with_indexed_queue(
-    mesh: &Mesh,
-    options: &SimplifyOptions,
-) -> Result<Simplified, DecimateError> {
-    check_options(mesh, options)?;
-    engine::run::<queue::Indexed>(mesh, options, &mut |_| {})
-}
-
 /// The target count for `target` on a mesh of `triangles` triangles.
 pub fn target_triangles(target: Target, triangles: usize) -> usize {
     match target {
@@ -287,15 +276,34 @@ fn check_options(mesh: &Mesh, o: &SimplifyOptions) -> Result<(), DecimateError> 
         range("max_error", e, e >= 0.0, "a finite number >= 0")?;
     }
     let b = o.boundary_weight;
-    range("boundary_weight", b, b >= 0.0 && b.is_finite(), "finite, >= 0")?;
+    range(
+        "boundary_weight",
+        b,
+        b >= 0.0 && b.is_finite(),
+        "finite, >= 0",
+    )?;
     let a = o.max_normal_change_degrees;
-    range("max_normal_change_degrees", a, (0.0..=180.0).contains(&a), "0..=180")?;
+    range(
+        "max_normal_change_degrees",
+        a,
+        (0.0..=180.0).contains(&a),
+        "0..=180",
+    )?;
     let q = o.min_quality;
     range("min_quality", q, (0.0..=1.0).contains(&q), "0..=1")?;
     let l = o.curvature_weight;
-    range("curvature_weight", l, l >= 0.0 && l.is_finite(), "finite, >= 0")?;
+    range(
+        "curvature_weight",
+        l,
+        l >= 0.0 && l.is_finite(),
+        "finite, >= 0",
+    )?;
     let w = o.attribute_weights;
-    for (name, v) in [("normal weight", w.normal), ("uv weight", w.uv), ("color weight", w.color)] {
+    for (name, v) in [
+        ("normal weight", w.normal),
+        ("uv weight", w.uv),
+        ("color weight", w.color),
+    ] {
         range(name, v, v >= 0.0 && v.is_finite(), "finite, >= 0")?;
     }
     if l > 0.0 && o.importance.len() != mesh.vertex_count() {

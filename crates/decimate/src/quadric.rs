@@ -93,7 +93,7 @@ impl Quadric {
         );
         let det = m.determinant();
         let trace = xx + yy + zz;
-        if !(det > CONDITION * trace * trace * trace) {
+        if det.is_nan() || det <= CONDITION * trace * trace * trace {
             return None;
         }
         let p = m.inverse() * -DVec3::from_array(self.b);
@@ -235,7 +235,9 @@ mod tests {
 
     #[test]
     fn a_single_plane_has_no_trusted_minimizer() {
-        assert!(Quadric::from_plane(DVec3::Z, 0.0, 1.0).minimizer().is_none());
+        assert!(Quadric::from_plane(DVec3::Z, 0.0, 1.0)
+            .minimizer()
+            .is_none());
     }
 
     #[test]

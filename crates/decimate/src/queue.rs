@@ -1,16 +1,16 @@
 //! The queue of candidate edge collapses, cheapest first.
 //!
-//! Two implementations were measured (see BENCHMARKS.md): the `priority-queue` crate's indexed
-//! heap, which updates and removes entries in place, and a lazily invalidated binary heap,
-//! which only pushes and recognizes stale entries by a version stamp when they surface.
+//! Two implementations were measured (BENCHMARKS.md, "Queue"): the `priority-queue` crate's
+//! indexed heap, which updates and removes entries in place but hashes every edge key, and a
+//! lazily invalidated heap, which only pushes and recognizes stale entries by a version stamp
+//! when they surface. The lazy heap was faster (about 1.4× on the turbine blade at ratio 0.1,
+//! and 10 % fewer instructions on the bunny) and is the one kept; commit 4569d58 has both.
 
 /// A queue of edges `(a, b)`, `a < b`, keyed by cost; ties go to the smaller pair, so that the
 /// order is the same on every run.
 pub(crate) trait CollapseQueue: Default {
     /// Sets the cost of edge `(a, b)`; `stamp` is the sum of the two vertices' versions now.
     fn set(&mut self, a: u32, b: u32, cost: f32, stamp: u32);
-    /// Drops edge `(a, b)` if present.
-    fn forget(&mut self, a: u32, b: u32);
     /// The cheapest edge still current, given every vertex's version.
     fn pop(&mut self, version: &[u32]) -> Option<(u32, u32)>;
     /// Empties the queue.
@@ -99,8 +99,6 @@ impl CollapseQueue for LazyHeap {
         self.sift_up(self.heap.len() - 1);
     }
 
-    fn forget(&mut self, _a: u32, _b: u32) {}
-
     fn pop(&mut self, version: &[u32]) -> Option<(u32, u32)> {
         let current =
             |e: &Entry| version[e.a() as usize].wrapping_add(version[e.b as usize]) == e.stamp;
@@ -131,56 +129,26 @@ impl CollapseQueue for LazyHeap {
     }
 }
 
-/// The `priority-queue` crate's indexed heap: one entry per edge, updated in place.
-#[derive(Default)]
-pub(crate) struct Indexed {
-    queue: priority_queue::PriorityQueue<(u32, u32), std::cmp::Reverse<(u32, u32, u32)>>,
-}
-
-impl CollapseQueue for Indexed {
-    fn set(&mut self, a: u32, b: u32, cost: f32, _stamp: u32) {
-        self.queue
-            .push((a, b), std::cmp::Reverse((key(cost), a, b)));
-    }
-
-    fn forget(&mut self, a: u32, b: u32) {
-        self.queue.remove(&(a, b));
-    }
-
-    fn pop(&mut self, _version: &[u32]) -> Option<(u32, u32)> {
-        self.queue.pop().map(|(k, _)| k)
-    }
-
-    fn clear(&mut self) {
-        self.queue.clear();
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn drain<Q: CollapseQueue>(q: &mut Q, version: &[u32]) -> Vec<(u32, u32)> {
-        std::iter::from_fn(|| q.pop(version)).collect()
-    }
-
     #[test]
-    fn both_queues_pop_cheapest_first_with_ties_by_edge_and_skip_stale_edges() {
+    fn pops_cheapest_first_with_ties_by_edge_and_skips_stale_edges() {
         let mut version = vec![0u32; 3000];
-        let (mut lazy, mut indexed) = (LazyHeap::default(), Indexed::default());
+        let mut heap = LazyHeap::default();
         for i in 0..2000u32 {
             // Costs repeat (ties) and arrive out of order.
-            let cost = ((i * 7919) % 97) as f32;
-            lazy.set(i, i + 1000, cost, 0);
-            indexed.set(i, i + 1000, cost, 0);
+            heap.set(i, i + 1000, ((i * 7919) % 97) as f32, 0);
         }
-        // Vertex 5 changes: its edge (5, 1005) is stale in the lazy heap, forgotten in the other.
+        // Vertex 5 changes: its edge (5, 1005) is stale now.
         version[5] = 1;
-        indexed.forget(5, 1005);
-        let a = drain(&mut lazy, &version);
-        assert_eq!(a, drain(&mut indexed, &version));
-        assert_eq!(a.len(), 1999);
+        let popped: Vec<(u32, u32)> = std::iter::from_fn(|| heap.pop(&version)).collect();
+        assert_eq!(popped.len(), 1999);
+        assert!(!popped.contains(&(5, 1005)));
         let cost = |&(i, _): &(u32, u32)| (i * 7919) % 97;
-        assert!(a.windows(2).all(|w| (cost(&w[0]), w[0]) < (cost(&w[1]), w[1])));
+        assert!(popped
+            .windows(2)
+            .all(|w| (cost(&w[0]), w[0]) < (cost(&w[1]), w[1])));
     }
 }

@@ -150,7 +150,11 @@ impl Replay {
         let c = &record.collapses[i];
         self.parent[c.removed as usize] = c.kept;
         self.positions[c.kept as usize] = c.position;
-        let start = if i == 0 { 0 } else { record.collapses[i - 1].pairs_end as usize };
+        let start = if i == 0 {
+            0
+        } else {
+            record.collapses[i - 1].pairs_end as usize
+        };
         if let Some((attrs, layout)) = &mut self.attributes {
             for p in start..c.pairs_end as usize {
                 let [from, to] = record.pairs[p];

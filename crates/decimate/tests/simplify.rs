@@ -32,7 +32,9 @@ fn bumpy_sphere(subdivisions: u32, seed: u32) -> Mesh {
         .iter()
         .enumerate()
         .map(|(i, &p)| {
-            let h = (i as u32).wrapping_mul(2654435761).wrapping_add(seed.wrapping_mul(40503));
+            let h = (i as u32)
+                .wrapping_mul(2654435761)
+                .wrapping_add(seed.wrapping_mul(40503));
             p * (1.0 + 0.02 * ((h >> 8) as f32 / (1u32 << 24) as f32 - 0.5))
         })
         .collect();
@@ -109,7 +111,9 @@ fn grid_with_holes() -> Mesh {
         .enumerate()
         .filter(|(t, _)| {
             let (i, j) = ((t / 2) % 24, (t / 2) / 24);
-            !((5..8).contains(&i) && (5..8).contains(&j)) && !((15..17).contains(&i) && (12..19).contains(&j))
+            let first = (5..8).contains(&i) && (5..8).contains(&j);
+            let second = (15..17).contains(&i) && (12..19).contains(&j);
+            !(first || second)
         })
         .map(|(_, &t)| t)
         .collect();
@@ -142,7 +146,10 @@ fn lock_border_keeps_every_boundary_vertex() {
     )
     .unwrap();
     for p in &boundary {
-        assert!(out.mesh.positions().contains(p), "boundary vertex {p} is gone");
+        assert!(
+            out.mesh.positions().contains(p),
+            "boundary vertex {p} is gone"
+        );
     }
     assert!(out.report.triangles < m.triangle_count() / 2);
     assert!(is_manifold(&out.mesh));
@@ -204,7 +211,10 @@ fn uv_seams_stay_seams_and_charts_do_not_mix() {
     let uv = &o.attributes().uvs[0];
     for c in o.corners() {
         let charts = c.map(|w| uv[w as usize].x.floor() as i32);
-        assert!(charts[0] == charts[1] && charts[1] == charts[2], "{charts:?}");
+        assert!(
+            charts[0] == charts[1] && charts[1] == charts[2],
+            "{charts:?}"
+        );
     }
     // Each chart keeps its square: every wedge still sits on its chart's UV frame.
     for (w, &p) in o.wedge_positions().iter().enumerate() {
@@ -329,7 +339,10 @@ fn a_tetrahedron_cannot_collapse() {
 fn replaying_the_whole_record_gives_the_output_and_levels_come_from_one_run() {
     let m = cube_with_uv_seams(8);
     let out = simplify(&m, &to(24)).unwrap();
-    assert_eq!(out.record.replay(&m, out.report.triangles).unwrap(), out.mesh);
+    assert_eq!(
+        out.record.replay(&m, out.report.triangles).unwrap(),
+        out.mesh
+    );
     let targets = [600, 100, 300];
     let levels = out.record.levels(&m, &targets).unwrap();
     for (level, &t) in levels.iter().zip(&targets) {
@@ -337,7 +350,10 @@ fn replaying_the_whole_record_gives_the_output_and_levels_come_from_one_run() {
         assert!(level.topology_report().watertight);
     }
     let direct = simplify(&m, &to(300)).unwrap();
-    assert_eq!(levels[2], direct.mesh, "a prefix of the run is the run to that target");
+    assert_eq!(
+        levels[2], direct.mesh,
+        "a prefix of the run is the run to that target"
+    );
 }
 
 #[test]
