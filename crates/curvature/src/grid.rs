@@ -1,10 +1,11 @@
 //! Ball queries over the points of one depth (paper section 4, step 3), and the per-vertex
 //! measure in voxel mode.
 //!
-//! Points are snapped to an integer lattice of `2^Q` steps per cell and bucketed into bricks
-//! of `2^b` cells (a dense brick array, points sorted by brick). A query visits the brick rows
-//! that the ball reaches and tests each of their points; with `b` chosen from R/h the work per
-//! vertex is a fixed multiple of the ≈ π(R/h)² points in the ball, whatever R is.
+//! Points are snapped to an integer lattice of `2^Q` steps per cell and bucketed into rows:
+//! columns along x of `2^b × 2^b` cells in y and z, each row sorted by x. A query visits the
+//! rows the ball reaches, finds the x interval of the ball's chord in each by binary search,
+//! and tests those points only. With `b` chosen from R/h the work per vertex is a fixed
+//! multiple of the ≈ π(R/h)² points in the ball, whatever R is.
 //!
 //! Why a lattice: every coordinate relative to the (snapped) vertex is then a small integer,
 //! so the sums Σq and Σqqᵀ are exact in f64 and therefore independent of the order the points
@@ -18,8 +19,8 @@ use glam::DVec3;
 use crate::fit::{fit_plane, FittedPlane, Moments, PlaneFit};
 use crate::voxel::Level;
 
-/// Largest brick array (bricks per axis cubed): 16M entries of 4 bytes. Beyond it, bricks grow.
-const MAX_BRICKS: u64 = 1 << 24;
+/// Largest row array (rows per axis squared): 4M entries of 4 bytes. Beyond it, rows widen.
+const MAX_ROWS: u64 = 1 << 22;
 
 /// One scale's queryable points.
 pub(crate) struct BallGrid {
@@ -27,9 +28,11 @@ pub(crate) struct BallGrid {
     q_bits: u32,
     /// The ball radius in lattice steps.
     radius: f64,
-    /// Lattice steps per brick, log2.
+    /// Lattice steps per row side, log2.
     shift: u32,
-    bricks: u32,
+    /// Rows per axis.
+    rows: u32,
+    /// Where each row's points start; row (y, z) is `z · rows + y`.
     starts: Vec<u32>,
     xs: Vec<i32>,
     ys: Vec<i32>,
@@ -70,16 +73,16 @@ impl BallGrid {
     /// The grid of `level`'s points for a ball of `radius_cells` cells (R/h).
     pub fn new(level: &Level, radius_cells: f64) -> BallGrid {
         let cells = 1u64 << level.depth;
-        // Bricks of about R/2: a ball then spans at most 5 bricks per axis, and the bricks it
-        // touches hold about 2.5× the points inside it (measured: 2 to 3 on the test meshes).
-        let mut brick_bits = (radius_cells / 2.0).log2().floor().max(0.0) as u32;
-        while (cells >> brick_bits).max(1).pow(3) > MAX_BRICKS {
-            brick_bits += 1;
+        // Rows about R/4 wide: the rows a ball reaches then hold about 1.3× the points inside
+        // it, at the price of some 100 row look-ups per query (cheap: most are empty).
+        let mut row_bits = (radius_cells / 4.0).log2().floor().max(0.0) as u32;
+        while (cells >> row_bits).max(1).pow(2) > MAX_ROWS {
+            row_bits += 1;
         }
-        let brick_cells = (1u64 << brick_bits) as f64;
+        let row_cells = (1u64 << row_bits) as f64;
         // Q: absolute coordinates fit i32, candidate differences are exact in f32 (< 2^24),
         // and N_max·(R/h + 1)²·4^Q < 2^52 with N_max the cells of the ball's bounding cube.
-        let reach = radius_cells + 2.0 * brick_cells + 1.0;
+        let reach = radius_cells + 2.0 * row_cells + 1.0;
         let n_max = (2.0 * radius_cells + 3.0).powi(3);
         let q_abs = 30 - level.depth as i32;
         let q_f32 = 23 - log2_ceil(reach);
@@ -87,35 +90,43 @@ impl BallGrid {
         let q_bits = q_abs.min(q_f32).min(q_sum).clamp(0, 16) as u32;
         let step = (1u64 << q_bits) as f64;
         let k = (52.0 - (n_max * 2.0 * (radius_cells + 1.0) * step).log2()).floor() as i32;
-        let shift = q_bits + brick_bits;
-        let bricks = (cells >> brick_bits).max(1) as u32;
-        let brick_of = |c: [u32; 3]| {
-            let b = c.map(|v| (v >> brick_bits).min(bricks - 1) as usize);
-            (b[2] * bricks as usize + b[1]) * bricks as usize + b[0]
+        let shift = q_bits + row_bits;
+        let rows = (cells >> row_bits).max(1) as u32;
+        let row_of = |c: [u32; 3]| {
+            let r = |v: u32| (v >> row_bits).min(rows - 1) as usize;
+            r(c[2]) * rows as usize + r(c[1])
         };
-        let mut starts = vec![0u32; bricks as usize * bricks as usize * bricks as usize + 1];
+        let mut starts = vec![0u32; rows as usize * rows as usize + 1];
         for &c in &level.cells {
-            starts[brick_of(c) + 1] += 1;
+            starts[row_of(c) + 1] += 1;
         }
         for i in 1..starts.len() {
             starts[i] += starts[i - 1];
         }
-        let n = level.cells.len();
-        let (mut xs, mut ys, mut zs) = (vec![0i32; n], vec![0i32; n], vec![0i32; n]);
+        // Counting sort by row, then each row by x.
+        let mut order = vec![(0i32, 0u32); level.cells.len()];
         let mut fill = starts.clone();
-        for (&c, &p) in level.cells.iter().zip(&level.points) {
-            let slot = &mut fill[brick_of(c)];
-            let [x, y, z] = lattice(p, step);
-            xs[*slot as usize] = x;
-            ys[*slot as usize] = y;
-            zs[*slot as usize] = z;
+        for (i, (&c, &p)) in level.cells.iter().zip(&level.points).enumerate() {
+            let slot = &mut fill[row_of(c)];
+            order[*slot as usize] = (lattice(p, step)[0], i as u32);
             *slot += 1;
+        }
+        for w in starts.windows(2) {
+            order[w[0] as usize..w[1] as usize].sort_unstable();
+        }
+        let n = order.len();
+        let (mut xs, mut ys, mut zs) = (vec![0i32; n], vec![0i32; n], vec![0i32; n]);
+        for (slot, &(_, i)) in order.iter().enumerate() {
+            let [x, y, z] = lattice(level.points[i as usize], step);
+            xs[slot] = x;
+            ys[slot] = y;
+            zs[slot] = z;
         }
         BallGrid {
             q_bits,
             radius: radius_cells * step,
             shift,
-            bricks,
+            rows,
             starts,
             xs,
             ys,
@@ -138,6 +149,36 @@ impl BallGrid {
     /// The measure at the snapped vertex `v`; `model_vertex` is the vertex in lattice steps
     /// from the normalized model's origin (for the normal-equation form).
     pub fn sample(
+        &self,
+        v: [i32; 3],
+        model_vertex: DVec3,
+        fit: PlaneFit,
+        s: &mut Scratch,
+    ) -> Sample {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            return unsafe { self.sample_avx2(v, model_vertex, fit, s) };
+        }
+        self.sample_any(v, model_vertex, fit, s)
+    }
+
+    /// [`BallGrid::sample`] compiled for AVX2: the lane loops become 256-bit operations. The
+    /// result is the same bit for bit (no fused multiply-add, and the sums are exact).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn sample_avx2(
+        &self,
+        v: [i32; 3],
+        model_vertex: DVec3,
+        fit: PlaneFit,
+        s: &mut Scratch,
+    ) -> Sample {
+        self.sample_any(v, model_vertex, fit, s)
+    }
+
+    #[inline(always)]
+    fn sample_any(
         &self,
         v: [i32; 3],
         model_vertex: DVec3,
@@ -230,29 +271,24 @@ impl BallGrid {
 
     /// Copies the points within the ball around `v` into `s`, relative to `v`; returns their
     /// number.
+    #[inline(always)]
     fn gather(&self, v: [i32; 3], s: &mut Scratch) -> usize {
         let r = self.radius;
         let r2 = (r * r) as f32;
-        let last = self.bricks as i64 - 1;
-        let brick = |x: f64| ((x.floor() as i64) >> self.shift).clamp(0, last);
-        let span = |axis: usize| (brick(v[axis] as f64 - r), brick(v[axis] as f64 + r));
+        let last = self.rows as i64 - 1;
+        let row = |x: f64| ((x.floor() as i64) >> self.shift).clamp(0, last);
+        let span = |axis: usize| (row(v[axis] as f64 - r), row(v[axis] as f64 + r));
         let ((z0, z1), (y0, y1)) = (span(2), span(1));
-        // Distance from a coordinate to the lattice interval of brick b along one axis.
+        // Distance from a coordinate to the lattice interval of row index b along one axis.
         let gap = |c: i32, b: i64| {
             let lo = (b << self.shift) as f64;
             let hi = ((b + 1) << self.shift) as f64;
             let c = c as f64;
-            if c < lo {
-                lo - c
-            } else if c > hi {
-                c - hi
-            } else {
-                0.0
-            }
+            (lo - c).max(c - hi).max(0.0)
         };
         let (vx, vy, vz) = (v[0], v[1], v[2]);
         let mut n = 0usize;
-        let nb = self.bricks as i64;
+        let nr = self.rows as i64;
         for bz in z0..=z1 {
             let gz = gap(vz, bz);
             for by in y0..=y1 {
@@ -261,11 +297,17 @@ impl BallGrid {
                 if rest < 0.0 {
                     continue;
                 }
+                let index = (bz * nr + by) as usize;
+                let (start, end) = (self.starts[index] as usize, self.starts[index + 1] as usize);
+                if start == end {
+                    continue;
+                }
+                // The chord of the ball along x at this row's closest y and z.
                 let half = rest.sqrt();
-                let (x0, x1) = (brick(vx as f64 - half), brick(vx as f64 + half));
-                let row = (bz * nb + by) * nb;
-                let lo = self.starts[(row + x0) as usize] as usize;
-                let hi = self.starts[(row + x1 + 1) as usize] as usize;
+                let xs = &self.xs[start..end];
+                let (x_lo, x_hi) = ((vx as f64 - half).floor(), (vx as f64 + half).ceil());
+                let lo = start + xs.partition_point(|&x| (x as f64) < x_lo);
+                let hi = start + xs.partition_point(|&x| (x as f64) <= x_hi);
                 if lo == hi {
                     continue;
                 }
@@ -276,15 +318,22 @@ impl BallGrid {
                     s.z.resize(len, 0.0);
                 }
                 let (xs, ys, zs) = (&self.xs[lo..hi], &self.ys[lo..hi], &self.zs[lo..hi]);
+                let (bx, by_, bz_) = (
+                    &mut s.x[n..n + hi - lo],
+                    &mut s.y[n..n + hi - lo],
+                    &mut s.z[n..n + hi - lo],
+                );
+                let mut k = 0usize;
                 for i in 0..hi - lo {
                     let dx = (xs[i] - vx) as f32;
                     let dy = (ys[i] - vy) as f32;
                     let dz = (zs[i] - vz) as f32;
-                    s.x[n] = dx;
-                    s.y[n] = dy;
-                    s.z[n] = dz;
-                    n += (dx * dx + dy * dy + dz * dz <= r2) as usize;
+                    bx[k] = dx;
+                    by_[k] = dy;
+                    bz_[k] = dz;
+                    k += (dx * dx + dy * dy + dz * dz <= r2) as usize;
                 }
+                n += k;
             }
         }
         n
