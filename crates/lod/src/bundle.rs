@@ -32,7 +32,9 @@ pub struct BundleReport {
     pub levels: Vec<LevelSummary>,
     /// Seconds in the decimation run.
     pub simplify_seconds: f64,
-    /// Seconds measuring the levels.
+    /// Seconds rebuilding the levels from the collapse record.
+    pub replay_seconds: f64,
+    /// Seconds measuring the levels (summed over levels measured in parallel).
     pub measure_seconds: f64,
 }
 
@@ -132,7 +134,9 @@ pub fn bundle<E: From<LodError>>(
             name: source.name.clone(),
             levels: chain.summaries(),
             simplify_seconds: chain.simplify_seconds,
-            measure_seconds: chain.levels.iter().map(|l| l.measure_seconds).sum(),
+            replay_seconds: chain.replay_seconds,
+            measure_seconds: chain.reference_seconds
+                + chain.levels.iter().map(|l| l.measure_seconds).sum::<f64>(),
         });
         lods[m] = Some((ids, chain.levels.iter().map(|l| l.coverage).collect()));
     }

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use curvlod_decimate::{simplify_with_progress, Progress, SimplifyOptions, SimplifyReport, Target};
 use curvlod_mesh::Mesh;
-use curvlod_metrics::{Comparison, DistanceStats, MetricsOptions};
+use curvlod_metrics::{Comparison, DistanceStats, MetricsOptions, Reference};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -94,6 +94,9 @@ pub struct LodChain {
     pub simplify_seconds: f64,
     /// Seconds rebuilding the levels from the collapse record.
     pub replay_seconds: f64,
+    /// Seconds sampling and indexing the input for the measurements (shared by all levels;
+    /// each level's own share is in [`LodLevel::measure_seconds`]).
+    pub reference_seconds: f64,
 }
 
 impl LodChain {
@@ -160,6 +163,10 @@ impl LodChain {
             }
         };
 
+        // The input is sampled and indexed once for every level.
+        let start = Instant::now();
+        let reference = Reference::new(mesh, &options.metrics)?;
+        let reference_seconds = start.elapsed().as_secs_f64();
         let mut levels: Vec<LodLevel> = meshes
             .into_par_iter()
             .zip(targets)
@@ -172,7 +179,7 @@ impl LodChain {
                 let error = if exact {
                     DistanceStats::default()
                 } else {
-                    Comparison::new(mesh, &level, &options.metrics)?
+                    Comparison::against(&reference, &level)?
                         .distances()
                         .symmetric_relative()
                 };
@@ -196,6 +203,7 @@ impl LodChain {
             report: run.report,
             simplify_seconds,
             replay_seconds,
+            reference_seconds,
         })
     }
 

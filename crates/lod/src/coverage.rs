@@ -68,10 +68,8 @@ impl Coverage {
                 None => vanishing,
             })
             .collect();
-        // A finer level never needs to give way later than a coarser one would take over.
-        for k in (0..out.len().saturating_sub(1)).rev() {
-            out[k] = out[k].max(out[k + 1] + MIN_STEP);
-        }
+        // Loaders sort levels by these values: keep them strictly decreasing and in (0, 1],
+        // even where two levels measure the same error or both are good enough at full screen.
         for k in 1..out.len() {
             out[k] = out[k].min(out[k - 1] - MIN_STEP).max(MIN_STEP);
         }
@@ -102,5 +100,13 @@ mod tests {
         assert!(t.windows(2).all(|w| w[0] > w[1]), "{t:?}");
         assert_eq!(*t.last().unwrap(), c.vanishing());
         assert!((t[0] - c.max_coverage(0.001)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn levels_good_enough_at_full_screen_stay_within_one() {
+        // Errors far under a pixel: every threshold would be 1 or more.
+        let t = Coverage::default().thresholds(&[0.0, 1e-5, 2e-5, 3e-5]);
+        assert!(t.iter().all(|&c| c > 0.0 && c <= 1.0), "{t:?}");
+        assert!(t.windows(2).all(|w| w[0] > w[1]), "{t:?}");
     }
 }

@@ -119,6 +119,74 @@ pub struct Fidelity {
     pub quality: TriangleQuality,
 }
 
+/// An original mesh sampled and indexed once, to compare several simplified meshes against
+/// (the levels of a chain): [`Comparison::against`] then samples and indexes only the
+/// simplified side.
+pub struct Reference<'a> {
+    mesh: &'a Mesh,
+    options: MetricsOptions,
+    index: SurfaceIndex,
+    samples: Vec<Sample>,
+}
+
+impl<'a> Reference<'a> {
+    /// Samples and indexes `original`. Fails when it has no triangle with area.
+    pub fn new(
+        original: &'a Mesh,
+        options: &MetricsOptions,
+    ) -> Result<Reference<'a>, MetricsError> {
+        if original.area() <= 0.0 {
+            return Err(MetricsError::NoSurface {
+                mesh: "the original",
+            });
+        }
+        let (index, samples) = rayon::join(
+            || SurfaceIndex::new(original),
+            || sample_surface(original, options),
+        );
+        Ok(Reference {
+            mesh: original,
+            options: *options,
+            index: index?,
+            samples,
+        })
+    }
+
+    fn diagonal(&self) -> f64 {
+        self.mesh
+            .bounding_box()
+            .map_or(0.0, |b| b.diagonal() as f64)
+    }
+
+    /// Samples and indexes `simplified`, then projects each side's samples onto the other.
+    #[allow(clippy::type_complexity)]
+    fn project(
+        &self,
+        simplified: &Mesh,
+    ) -> Result<(Vec<Nearest>, Vec<(SampleKind, f64)>), MetricsError> {
+        if simplified.area() <= 0.0 {
+            return Err(MetricsError::NoSurface {
+                mesh: "the simplified mesh",
+            });
+        }
+        let (index, samples) = rayon::join(
+            || SurfaceIndex::new(simplified),
+            || sample_surface(simplified, &self.options),
+        );
+        let index = index?;
+        let on_simplified = self
+            .samples
+            .par_iter()
+            .map(|s| index.nearest(s.point))
+            .collect();
+        let to_original = samples
+            .par_iter()
+            .map(|s| (s.kind, self.index.nearest(s.point).distance))
+            .collect();
+        Ok((on_simplified, to_original))
+    }
+}
+
 /// An original and a simplified mesh, sampled and projected onto each other once, so that
 /// every metric reuses the same queries.
 pub struct Comparison<'a> {
@@ -127,7 +195,7 @@ pub struct Comparison<'a> {
     options: MetricsOptions,
     diagonal: f64,
     /// The original's samples.
-    original_samples: Vec<Sample>,
+    original_samples: std::borrow::Cow<'a, [Sample]>,
     /// For each of the original's samples, the nearest point on the simplified mesh.
     on_simplified: Vec<Nearest>,
     /// For each of the simplified mesh's samples, its kind and distance to the original.
@@ -142,38 +210,32 @@ impl<'a> Comparison<'a> {
         simplified: &'a Mesh,
         options: &MetricsOptions,
     ) -> Result<Comparison<'a>, MetricsError> {
-        if original.area() <= 0.0 {
-            return Err(MetricsError::NoSurface {
-                mesh: "the original",
-            });
-        }
-        if simplified.area() <= 0.0 {
-            return Err(MetricsError::NoSurface {
-                mesh: "the simplified mesh",
-            });
-        }
-        let sample = |mesh| sample_surface(mesh, options);
-        let ((original_index, original_samples), (simplified_index, simplified_samples)) =
-            rayon::join(
-                || (SurfaceIndex::new(original), sample(original)),
-                || (SurfaceIndex::new(simplified), sample(simplified)),
-            );
-        let (original_index, simplified_index) = (original_index?, simplified_index?);
-        let on_simplified = original_samples
-            .par_iter()
-            .map(|s| simplified_index.nearest(s.point))
-            .collect();
-        let to_original = simplified_samples
-            .par_iter()
-            .map(|s| (s.kind, original_index.nearest(s.point).distance))
-            .collect();
-        let diagonal = original.bounding_box().map_or(0.0, |b| b.diagonal() as f64);
+        let reference = Reference::new(original, options)?;
+        let (on_simplified, to_original) = reference.project(simplified)?;
         Ok(Comparison {
             original,
             simplified,
             options: *options,
-            diagonal,
-            original_samples,
+            diagonal: reference.diagonal(),
+            original_samples: std::borrow::Cow::Owned(reference.samples),
+            on_simplified,
+            to_original,
+        })
+    }
+
+    /// [`Comparison::new`] against an original prepared once with [`Reference::new`], with the
+    /// reference's options. The numbers are the same, bit for bit.
+    pub fn against(
+        reference: &'a Reference<'a>,
+        simplified: &'a Mesh,
+    ) -> Result<Comparison<'a>, MetricsError> {
+        let (on_simplified, to_original) = reference.project(simplified)?;
+        Ok(Comparison {
+            original: reference.mesh,
+            simplified,
+            options: reference.options,
+            diagonal: reference.diagonal(),
+            original_samples: std::borrow::Cow::Borrowed(&reference.samples),
             on_simplified,
             to_original,
         })
