@@ -1,7 +1,7 @@
 //! Building a [`Mesh`] from a file's own vertices: welding positions, keeping wedges.
 
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
 
 use glam::{Vec2, Vec3, Vec4};
 
@@ -97,6 +97,16 @@ impl MeshBuilder {
         self.triangles.push(t);
     }
 
+    /// Adds many triangles at once, with material 0. Takes `triangles` as it is when the
+    /// builder has none yet, so that a reader hands over its list without a copy.
+    pub fn add_triangles(&mut self, triangles: Vec<[u32; 3]>) {
+        if self.triangles.is_empty() {
+            self.triangles = triangles;
+        } else {
+            self.triangles.extend_from_slice(&triangles);
+        }
+    }
+
     /// Adds a triangle with a material (or group) index.
     pub fn add_triangle_with_material(&mut self, t: [u32; 3], material: u32) {
         if self.materials.len() < self.triangles.len() {
@@ -133,9 +143,12 @@ impl MeshBuilder {
                 });
             }
         }
-        for (t, tri) in triangles.iter().enumerate() {
-            for &i in tri {
-                if i as usize >= n {
+        // The largest index first (a loop the compiler vectorizes): only a bad file pays for
+        // the search of the first bad triangle.
+        let max_index = triangles.iter().flatten().fold(0, |m, &i| m.max(i));
+        if !triangles.is_empty() && max_index as usize >= n {
+            for (t, tri) in triangles.iter().enumerate() {
+                if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
                     return Err(MeshError::PositionOutOfRange {
                         triangle: t,
                         index: i,
@@ -200,27 +213,53 @@ impl MeshBuilder {
                 ..MeshParts::default()
             }
         };
-        Mesh::from_parts(parts)
+        // Every invariant of `Mesh` holds by construction: indices were checked above, the
+        // weld maps every wedge to a welded position, and corners are the wedges.
+        Ok(Mesh::from_trusted_parts(parts))
     }
 }
 
-/// A multiply-rotate hasher (the FxHash recipe) for the weld's bit-pattern keys. The
-/// standard SipHash took a third of the weld's time on the 199k-triangle turbine blade; keys
-/// are coordinates, not attacker-chosen strings worth the DoS protection of SipHash.
-#[derive(Default)]
-struct BitsHasher(u64);
+/// The bit pattern of a position, the exact weld's key (`-0.0` made `+0.0` first).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct PositionBits([u32; 3]);
 
-impl Hasher for BitsHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
-        }
+impl PositionBits {
+    fn of(p: Vec3) -> PositionBits {
+        // Adding 0.0 turns -0.0 into +0.0, so the two zeros hash and compare alike.
+        PositionBits([
+            (p.x + 0.0).to_bits(),
+            (p.y + 0.0).to_bits(),
+            (p.z + 0.0).to_bits(),
+        ])
+    }
+}
+
+impl Hash for PositionBits {
+    /// One folded 64×64→128-bit multiply of the 96 bits (the wyhash/foldhash mix), whose high
+    /// and low bits both depend on every input bit, as hashbrown's bucket index (low bits) and
+    /// tag (high bits) need. Hashing `[u32; 3]` as a slice through a byte hasher took three
+    /// rounds and a length prefix; SipHash took a third of the weld's time. Keys are
+    /// coordinates, not attacker-chosen strings worth the DoS protection of SipHash.
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        const K0: u64 = 0x243f_6a88_85a3_08d3;
+        const K1: u64 = 0x1319_8a2e_0370_7344;
+        let [x, y, z] = self.0.map(u64::from);
+        let product = u128::from((x | y << 32) ^ K0) * u128::from(z ^ K1);
+        state.write_u64(product as u64 ^ (product >> 64) as u64);
+    }
+}
+
+/// Passes on the one word that [`PositionBits`] hashes to.
+#[derive(Default)]
+struct PassThroughHasher(u64);
+
+impl Hasher for PassThroughHasher {
+    fn write(&mut self, _: &[u8]) {
+        unreachable!("PositionBits hashes one u64")
     }
 
     fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        self.0 = x;
     }
 
     fn finish(&self) -> u64 {
@@ -234,21 +273,13 @@ pub(crate) fn weld_positions(positions: &[Vec3], weld: Weld) -> (Vec<Vec3>, Vec<
     match weld {
         Weld::None => (positions.to_vec(), (0..positions.len() as u32).collect()),
         Weld::Exact => {
-            // Adding 0.0 turns -0.0 into +0.0, so the two zeros hash alike.
-            let key = |p: Vec3| {
-                [
-                    (p.x + 0.0).to_bits(),
-                    (p.y + 0.0).to_bits(),
-                    (p.z + 0.0).to_bits(),
-                ]
-            };
-            let mut map: HashMap<[u32; 3], u32, BuildHasherDefault<BitsHasher>> =
+            let mut map: HashMap<PositionBits, u32, BuildHasherDefault<PassThroughHasher>> =
                 HashMap::with_capacity_and_hasher(positions.len(), Default::default());
             let mut unique = Vec::with_capacity(positions.len());
             let remap = positions
                 .iter()
                 .map(|&p| {
-                    *map.entry(key(p)).or_insert_with(|| {
+                    *map.entry(PositionBits::of(p)).or_insert_with(|| {
                         unique.push(p);
                         (unique.len() - 1) as u32
                     })

@@ -205,30 +205,27 @@ pub struct MeshParts {
     pub scalars: Vec<VertexScalar>,
 }
 
-impl Mesh {
-    /// A mesh from positions and triangles alone, without attributes.
-    pub fn from_triangles(
-        positions: Vec<Vec3>,
-        triangles: Vec<[u32; 3]>,
-    ) -> Result<Mesh, MeshError> {
-        Mesh::from_parts(MeshParts {
-            positions,
-            triangles,
-            ..MeshParts::default()
-        })
+impl MeshParts {
+    /// Fills empty `wedge_positions` and `corners` with "one wedge per position".
+    fn with_default_wedges(mut self) -> MeshParts {
+        if self.wedge_positions.is_empty() && self.corners.is_empty() {
+            self.wedge_positions = (0..self.positions.len() as u32).collect();
+            self.corners = self.triangles.clone();
+        }
+        self
     }
 
-    /// A mesh from its parts, checking every invariant listed on [`Mesh`].
-    pub fn from_parts(parts: MeshParts) -> Result<Mesh, MeshError> {
+    /// Checks every invariant listed on [`Mesh`], naming the first element that breaks one.
+    fn check(&self) -> Result<(), MeshError> {
         let MeshParts {
             positions,
             triangles,
-            mut wedge_positions,
-            mut corners,
+            wedge_positions,
+            corners,
             attributes,
             materials,
             scalars,
-        } = parts;
+        } = self;
         for (index, p) in positions.iter().enumerate() {
             if !p.is_finite() {
                 return Err(MeshError::NonFinite {
@@ -249,10 +246,6 @@ impl Mesh {
                 }
             }
         }
-        if wedge_positions.is_empty() && corners.is_empty() {
-            wedge_positions = (0..np as u32).collect();
-            corners = triangles.clone();
-        }
         if corners.len() != triangles.len() {
             return Err(MeshError::Length {
                 what: "corners".into(),
@@ -270,7 +263,7 @@ impl Mesh {
             }
         }
         let nw = wedge_positions.len();
-        for (t, (c, tri)) in corners.iter().zip(&triangles).enumerate() {
+        for (t, (c, tri)) in corners.iter().zip(triangles).enumerate() {
             for k in 0..3 {
                 let w = c[k];
                 if w as usize >= nw {
@@ -298,7 +291,7 @@ impl Mesh {
                 expected: triangles.len(),
             });
         }
-        for s in &scalars {
+        for s in scalars {
             if s.values.len() != np {
                 return Err(MeshError::Length {
                     what: format!("scalar {}", s.name),
@@ -307,7 +300,41 @@ impl Mesh {
                 });
             }
         }
-        Ok(Mesh {
+        Ok(())
+    }
+}
+
+impl Mesh {
+    /// A mesh from positions and triangles alone, without attributes.
+    pub fn from_triangles(
+        positions: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<Mesh, MeshError> {
+        Mesh::from_parts(MeshParts {
+            positions,
+            triangles,
+            ..MeshParts::default()
+        })
+    }
+
+    /// A mesh from its parts, checking every invariant listed on [`Mesh`].
+    pub fn from_parts(parts: MeshParts) -> Result<Mesh, MeshError> {
+        let parts = parts.with_default_wedges();
+        parts.check()?;
+        Ok(Mesh::from_checked_parts(parts))
+    }
+
+    /// A mesh from parts whose invariants the caller has established, as [`MeshBuilder`] does
+    /// while it welds: checking them again measured a sixth of reading a binary PLY (the
+    /// 199k-triangle turbine blade). Debug builds check anyway.
+    pub(crate) fn from_trusted_parts(parts: MeshParts) -> Mesh {
+        let parts = parts.with_default_wedges();
+        debug_assert_eq!(parts.check(), Ok(()));
+        Mesh::from_checked_parts(parts)
+    }
+
+    fn from_checked_parts(parts: MeshParts) -> Mesh {
+        let MeshParts {
             positions,
             triangles,
             wedge_positions,
@@ -315,7 +342,16 @@ impl Mesh {
             attributes,
             materials,
             scalars,
-        })
+        } = parts;
+        Mesh {
+            positions,
+            triangles,
+            wedge_positions,
+            corners,
+            attributes,
+            materials,
+            scalars,
+        }
     }
 
     /// Takes the mesh apart (the inverse of [`Mesh::from_parts`]).
