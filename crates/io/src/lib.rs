@@ -7,7 +7,7 @@
 //!
 //! | format | read | write |
 //! | --- | --- | --- |
-//! | OBJ (+ .mtl) | [`read`] via tobj | [`write_obj`] |
+//! | OBJ (+ .mtl) | [`read`], hand-written (`.mtl` via tobj) | [`write_obj`] |
 //! | PLY ascii, binary LE/BE, `tristrips` | [`read`], hand-written | [`write_ply`] (binary LE) |
 //! | STL ascii and binary | [`read`] | — |
 //! | OFF, COFF, NOFF | [`read`] | — |

@@ -1,13 +1,32 @@
-//! Wavefront OBJ (+ MTL) through tobj, and an OBJ writer.
+//! Wavefront OBJ (+ MTL): a hand-written reader, and an OBJ writer.
 //!
-//! tobj does the parsing (polygons fan-triangulated, negative indices, groups, `usemtl`,
-//! `mtllib`). Around it this module adds what tobj lacks:
-//! * `\` line continuations, which tobj reads as part of a number (it fails on them);
-//! * a fast index pass before tobj, because tobj reports a bad index without its line, and an
-//!   index of 0 in a `vt`/`vn` slot overflows inside tobj;
-//! * line numbers for every error, found by re-scanning the text only when tobj fails.
+//! Hand-written rather than through tobj (which DESIGN.md names for OBJ): tobj allocates a
+//! string per line and a vector per face, hashes every (v, vt, vn) tuple even when faces
+//! name positions only, and reports errors without a line, so that we needed a second pass
+//! over the text to find it. Read + weld of the 199k-triangle turbine blade as OBJ measured
+//! 0.46–0.62 M triangles/s that way, against the goal of 1 M/s (issue 2). This reader makes
+//! one pass over the text, parses numbers with `str::parse` (the standard library's exact
+//! Eisel–Lemire parser), and builds wedges without any map when faces name positions only:
+//! see `benches/read.rs`. tobj still parses `.mtl` libraries ([`tobj::load_mtl`]).
+//!
+//! What it reads:
+//! * `v x y z` with an optional `w` (divides) or `r g b` (a vertex colour), `vt u [v]`,
+//!   `vn x y z`;
+//! * `f` with `v`, `v/vt`, `v//vn` or `v/vt/vn` corners, indices from 1 or negative (relative
+//!   to the elements defined so far); polygons are triangulated as fans, faces of one or two
+//!   corners (and `p`, `l` statements) are skipped;
+//! * `g` and `o` (groups, [`ObjGroup`]), `usemtl` (a bare `usemtl` or an unknown name means no
+//!   material), `mtllib` (looked up beside the file; a missing or broken library is not an
+//!   error: its triangles keep their material indices, unnamed);
+//! * `\` line continuations; every error names its line.
+//!
+//! Wedges: when no face corner names a `vt` or `vn`, the wedges are the file's `v` in file
+//! order, so unreferenced vertices stay where they are. Otherwise each distinct (v, vt, vn) of
+//! the faces is one wedge, in order of first use, and positions no face uses follow as wedges
+//! of their own with neutral attributes (zero normal and UV).
 
 use std::borrow::Cow;
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
 
@@ -44,169 +63,333 @@ fn join_continuations(text: &str) -> Cow<'_, str> {
     Cow::Owned(out)
 }
 
-/// The material name given to a bare `usemtl` (which means "no material"): tobj rejects an
-/// empty name, and maps a name no library defines to no material, which is what it means.
-const NO_MATERIAL_NAME: &str = "curvlod:no-material";
+/// A `vt` or `vn` slot that a face corner leaves empty.
+const MISSING: u32 = u32::MAX;
 
-/// What the pass before tobj finds.
-struct Checked {
-    /// Lines that are a bare `usemtl`, 0-based.
-    bare_usemtl: Vec<usize>,
-    /// Positions no face uses, which tobj drops but which count as the file's vertices.
-    unreferenced: Vec<Vec3>,
+/// One face corner: its position, texture coordinate and normal indices (0-based, resolved).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Corner {
+    v: u32,
+    vt: u32,
+    vn: u32,
 }
 
-/// Checks every face index (position, texture and normal slots) against the number of
-/// elements defined before it, as OBJ requires, and reports the first bad one with its line.
-/// Also notes bare `usemtl` lines and the positions no face uses.
-fn check_indices(path: &Path, text: &str) -> Result<Checked, Error> {
-    let mut counts = [0i64; 3];
-    let mut bare_usemtl = Vec::new();
-    let mut vertex_lines: Vec<&str> = Vec::new();
-    let mut referenced: Vec<bool> = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        let line = line.trim_start();
-        let mut words = line.split_ascii_whitespace();
-        match words.next() {
-            Some("v") => {
-                counts[0] += 1;
-                vertex_lines.push(line);
-            }
-            Some("vt") => counts[1] += 1,
-            Some("vn") => counts[2] += 1,
-            Some("usemtl") if words.next().is_none() => bare_usemtl.push(n),
-            Some("f") => {
-                for corner in words {
-                    for (slot, field) in corner.split('/').enumerate().take(3) {
-                        if field.is_empty() && slot > 0 {
-                            continue;
-                        }
-                        let bad = |msg: ErrorKind| {
-                            Err(Error::new(path, Some(Location::Line(n + 1)), msg))
-                        };
-                        let Ok(i) = field.parse::<i64>() else {
-                            return bad(ErrorKind::Malformed(format!(
-                                "face corner {corner:?} is not an index"
-                            )));
-                        };
-                        let count = counts[slot];
-                        let resolved = if i < 0 { count + i } else { i - 1 };
-                        if i == 0 || resolved < 0 || resolved >= count {
-                            let what = ["vertex", "texture coordinate", "normal"][slot];
-                            return bad(if slot == 0 {
-                                ErrorKind::IndexOutOfRange {
-                                    index: i,
-                                    count: count as usize,
-                                }
-                            } else {
-                                ErrorKind::Malformed(format!(
-                                    "{what} index {i} is out of range: there are {count}"
-                                ))
-                            });
-                        }
-                        if slot == 0 {
-                            if referenced.len() < count as usize {
-                                referenced.resize(count as usize, false);
-                            }
-                            referenced[resolved as usize] = true;
-                        }
-                    }
-                }
-            }
-            _ => {}
+/// A run of triangles with one group name and one material.
+struct Run {
+    name: String,
+    first: usize,
+    material: Option<usize>,
+}
+
+/// Everything a pass over the statements gathers.
+#[derive(Default)]
+struct Parsed {
+    positions: Vec<Vec3>,
+    /// Vertex colours, one per position once the first `v` with a colour is seen.
+    colours: Vec<Vec4>,
+    uvs: Vec<Vec2>,
+    normals: Vec<Vec3>,
+    /// Triangles over positions.
+    triangles: Vec<[u32; 3]>,
+    /// Per triangle, the `vt` of each corner, from the first corner that names one on.
+    triangle_uvs: Option<Vec<[u32; 3]>>,
+    /// Per triangle, the `vn` of each corner, from the first corner that names one on.
+    triangle_normals: Option<Vec<[u32; 3]>>,
+    runs: Vec<Run>,
+    materials: Vec<Material>,
+    material_names: HashMap<String, usize>,
+}
+
+/// A statement's parse error, with what to say about it.
+type Statement<T> = Result<T, ErrorKind>;
+
+fn malformed<T>(message: String) -> Statement<T> {
+    Err(ErrorKind::Malformed(message))
+}
+
+/// Parses `count` numbers of a `what` statement (tobj's words for them: "position", ...).
+fn numbers<'a>(
+    words: &mut impl Iterator<Item = &'a str>,
+    out: &mut [f32],
+    what: &str,
+    statement: &str,
+) -> Statement<()> {
+    for o in out {
+        match words.next().map(str::parse::<f32>) {
+            Some(Ok(x)) => *o = x,
+            _ => return malformed(format!("{what} parse error: {statement:?}")),
         }
     }
-    referenced.resize(vertex_lines.len(), false);
-    let unreferenced = vertex_lines
-        .iter()
-        .zip(&referenced)
-        .filter(|(_, &r)| !r)
-        .filter_map(|(line, _)| {
-            let c: Vec<f32> = line
-                .split_ascii_whitespace()
-                .skip(1)
-                .take(3)
-                .filter_map(|w| w.parse().ok())
-                .collect();
-            (c.len() == 3).then(|| Vec3::new(c[0], c[1], c[2]))
-        })
-        .collect();
-    Ok(Checked {
-        bare_usemtl,
-        unreferenced,
-    })
+    Ok(())
 }
 
-/// Gives every bare `usemtl` line a name no library defines (see [`NO_MATERIAL_NAME`]).
-fn name_bare_usemtl<'a>(text: Cow<'a, str>, lines: &[usize]) -> Cow<'a, str> {
-    if lines.is_empty() {
-        return text;
+/// An OBJ index: an optional sign and decimal digits, as `i64::from_str` takes them.
+fn index(bytes: &[u8]) -> Option<i64> {
+    let (negative, digits) = match bytes.first()? {
+        b'-' => (true, &bytes[1..]),
+        b'+' => (false, &bytes[1..]),
+        _ => (false, bytes),
+    };
+    if digits.is_empty() {
+        return None;
     }
-    let mut out = String::with_capacity(text.len() + lines.len() * 24);
-    let mut next = lines.iter().peekable();
-    for (n, line) in text.split_inclusive('\n').enumerate() {
-        if next.peek() == Some(&&n) {
-            next.next();
-            out.push_str("usemtl ");
-            out.push_str(NO_MATERIAL_NAME);
-            out.push('\n');
-        } else {
-            out.push_str(line);
-        }
-    }
-    Cow::Owned(out)
-}
-
-/// The line of the first statement `keyword` whose numbers do not parse (for tobj's errors,
-/// which carry no line).
-fn find_unparsable(text: &str, keyword: &str, needed: usize) -> Option<(usize, String)> {
-    text.lines().enumerate().find_map(|(n, line)| {
-        let mut words = line.split_ascii_whitespace();
-        if words.next() != Some(keyword) {
+    let mut n: i64 = 0;
+    for &d in digits {
+        if !d.is_ascii_digit() {
             return None;
         }
-        let numbers: Vec<&str> = words.collect();
-        let ok = numbers.len() >= needed && numbers.iter().all(|w| w.parse::<f32>().is_ok());
-        (!ok).then(|| (n + 1, line.trim().to_string()))
-    })
+        // Negative numbers accumulate downwards, so that `i64::MIN` fits.
+        let d = i64::from(d - b'0');
+        n = n.checked_mul(10)?;
+        n = if negative {
+            n.checked_sub(d)
+        } else {
+            n.checked_add(d)
+        }?;
+    }
+    Some(n)
 }
 
-/// The first `v` statement with a non-finite coordinate: its vertex index and line.
-fn find_non_finite(text: &str) -> Option<(usize, usize, [f32; 3])> {
-    let mut vertex = 0;
-    for (n, line) in text.lines().enumerate() {
-        let mut words = line.split_ascii_whitespace();
-        if words.next() != Some("v") {
-            continue;
-        }
+/// Resolves a face index against the `count` elements defined so far (1-based, or negative
+/// from the end), as OBJ requires.
+fn resolve(i: i64, count: usize, slot: usize) -> Statement<u32> {
+    let resolved = if i < 0 { count as i64 + i } else { i - 1 };
+    if i == 0 || resolved < 0 || resolved >= count as i64 {
+        return Err(if slot == 0 {
+            ErrorKind::IndexOutOfRange { index: i, count }
+        } else {
+            let what = ["vertex", "texture coordinate", "normal"][slot];
+            ErrorKind::Malformed(format!(
+                "{what} index {i} is out of range: there are {count}"
+            ))
+        });
+    }
+    Ok(resolved as u32)
+}
+
+impl Parsed {
+    fn vertex<'a>(
+        &mut self,
+        mut words: impl Iterator<Item = &'a str>,
+        statement: &str,
+    ) -> Statement<()> {
         let mut p = [0.0f32; 3];
-        for (c, w) in p.iter_mut().zip(words) {
-            *c = w.parse().unwrap_or(f32::NAN);
+        numbers(&mut words, &mut p, "position", statement)?;
+        let extra: [Option<&str>; 4] = std::array::from_fn(|_| words.next());
+        let mut colour = None;
+        match extra {
+            [None, ..] => {}
+            [Some(w), None, ..] => {
+                let Ok(w) = w.parse::<f32>() else {
+                    return malformed(format!("position parse error: {statement:?}"));
+                };
+                if w == 0.0 {
+                    return malformed(format!("scaling (w) by zero: {statement:?}"));
+                }
+                p = p.map(|c| c / w);
+            }
+            [Some(_), Some(_), Some(_), None] => {
+                let mut c = [0.0f32; 3];
+                numbers(
+                    &mut extra[..3].iter().flatten().copied(),
+                    &mut c,
+                    "color",
+                    statement,
+                )?;
+                colour = Some(Vec4::new(c[0], c[1], c[2], 1.0));
+            }
+            _ => {
+                return malformed(format!(
+                    "color parse error (too many or too few components): {statement:?}"
+                ))
+            }
         }
         if !p.iter().all(|c| c.is_finite()) {
-            return Some((vertex, n + 1, p));
+            return Err(ErrorKind::NonFinite {
+                vertex: self.positions.len(),
+                value: p,
+            });
         }
-        vertex += 1;
+        if let Some(c) = colour {
+            self.colours.resize(self.positions.len(), Vec4::ONE);
+            self.colours.push(c);
+        } else if !self.colours.is_empty() {
+            self.colours.push(Vec4::ONE);
+        }
+        self.positions.push(Vec3::from_array(p));
+        Ok(())
     }
-    None
+
+    /// Reads one face's corners into `corners` and adds its fan of triangles.
+    fn face<'a>(
+        &mut self,
+        words: impl Iterator<Item = &'a str>,
+        corners: &mut Vec<Corner>,
+    ) -> Statement<()> {
+        corners.clear();
+        let counts = [self.positions.len(), self.uvs.len(), self.normals.len()];
+        let (mut any_uv, mut any_normal) = (false, false);
+        for word in words {
+            let mut c = [MISSING; 3];
+            // Splitting bytes: `str::split` runs a substring searcher per corner, which took a
+            // sixth of the whole read.
+            for (slot, field) in word.as_bytes().split(|&b| b == b'/').enumerate() {
+                if slot > 2 {
+                    return malformed(format!("face corner {word:?} has more than three indices"));
+                }
+                if field.is_empty() && slot > 0 {
+                    continue;
+                }
+                let Some(i) = index(field) else {
+                    return malformed(format!("face corner {word:?} is not an index"));
+                };
+                c[slot] = resolve(i, counts[slot], slot)?;
+            }
+            any_uv |= c[1] != MISSING;
+            any_normal |= c[2] != MISSING;
+            corners.push(Corner {
+                v: c[0],
+                vt: c[1],
+                vn: c[2],
+            });
+        }
+        if corners.len() < 3 {
+            return Ok(());
+        }
+        let earlier = || Some(vec![[MISSING; 3]; self.triangles.len()]);
+        if any_uv && self.triangle_uvs.is_none() {
+            self.triangle_uvs = earlier();
+        }
+        if any_normal && self.triangle_normals.is_none() {
+            self.triangle_normals = earlier();
+        }
+        let first = corners[0];
+        for pair in corners[1..].windows(2) {
+            let t = [first, pair[0], pair[1]];
+            self.triangles.push(t.map(|c| c.v));
+            if let Some(uvs) = &mut self.triangle_uvs {
+                uvs.push(t.map(|c| c.vt));
+            }
+            if let Some(normals) = &mut self.triangle_normals {
+                normals.push(t.map(|c| c.vn));
+            }
+        }
+        Ok(())
+    }
+
+    /// Starts a new run when the current one has triangles (an empty one is renamed or
+    /// re-materialed in place), as tobj splits its models.
+    fn start_run(&mut self, name: Option<String>, material: Option<usize>) {
+        let current = self
+            .runs
+            .last_mut()
+            .filter(|r| r.first == self.triangles.len());
+        match current {
+            Some(run) => {
+                if let Some(name) = name {
+                    run.name = name;
+                }
+                run.material = material;
+            }
+            None => {
+                let name = name.unwrap_or_else(|| {
+                    self.runs.last().map(|r| r.name.clone()).unwrap_or_default()
+                });
+                self.runs.push(Run {
+                    name,
+                    first: self.triangles.len(),
+                    material,
+                });
+            }
+        }
+    }
+
+    fn current_material(&self) -> Option<usize> {
+        self.runs.last().and_then(|r| r.material)
+    }
+
+    fn material_library(&mut self, dir: &Path, file: &str) {
+        // A library that cannot be read leaves its names undefined: their triangles get no
+        // material, as tobj does.
+        if let Ok((materials, names)) = tobj::load_mtl(dir.join(file)) {
+            let offset = self.materials.len();
+            self.materials
+                .extend(materials.into_iter().map(convert_material));
+            self.material_names
+                .extend(names.into_iter().map(|(name, i)| (name, i + offset)));
+        }
+    }
 }
 
-fn tobj_error(path: &Path, text: &str, e: tobj::LoadError) -> Error {
-    let statement = match e {
-        tobj::LoadError::PositionParseError => Some(("v", 3)),
-        tobj::LoadError::NormalParseError => Some(("vn", 3)),
-        tobj::LoadError::TexcoordParseError => Some(("vt", 1)),
-        tobj::LoadError::ColorParseError => Some(("v", 6)),
-        _ => None,
+/// The text after a statement's keyword, trimmed (names may hold spaces).
+fn rest<'a>(statement: &'a str, keyword: &str) -> &'a str {
+    statement.trim_start()[keyword.len()..].trim()
+}
+
+fn parse(path: &Path, text: &str) -> Result<Parsed, Error> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut parsed = Parsed {
+        runs: vec![Run {
+            name: String::new(),
+            first: 0,
+            material: None,
+        }],
+        ..Parsed::default()
     };
-    match statement.and_then(|(k, n)| find_unparsable(text, k, n)) {
-        Some((line, s)) => Error::new(
-            path,
-            Some(Location::Line(line)),
-            ErrorKind::Malformed(format!("{e}: {s:?}")),
-        ),
-        None => Error::new(path, None, ErrorKind::Malformed(e.to_string())),
+    let mut corners = Vec::new();
+    for (n, line) in text.split('\n').enumerate() {
+        let statement = line.strip_suffix('\r').unwrap_or(line);
+        let mut words = statement.split_ascii_whitespace();
+        let result = match words.next() {
+            Some("v") => parsed.vertex(words, statement),
+            Some("vt") => {
+                let mut uv = [0.0f32; 2];
+                numbers(&mut words, &mut uv[..1], "texcoord", statement)
+                    .and_then(|()| {
+                        // `v` is optional and 0 by default.
+                        match words.next().map(str::parse::<f32>) {
+                            None => Ok(()),
+                            Some(Ok(v)) => {
+                                uv[1] = v;
+                                Ok(())
+                            }
+                            Some(Err(_)) => {
+                                malformed(format!("texcoord parse error: {statement:?}"))
+                            }
+                        }
+                    })
+                    .map(|()| parsed.uvs.push(Vec2::from_array(uv)))
+            }
+            Some("vn") => {
+                let mut normal = [0.0f32; 3];
+                numbers(&mut words, &mut normal, "normal", statement)
+                    .map(|()| parsed.normals.push(Vec3::from_array(normal)))
+            }
+            Some("f") => parsed.face(words, &mut corners),
+            Some(keyword @ ("g" | "o")) => {
+                let material = parsed.current_material();
+                parsed.start_run(Some(rest(statement, keyword).to_string()), material);
+                Ok(())
+            }
+            Some("usemtl") => {
+                let material = parsed
+                    .material_names
+                    .get(rest(statement, "usemtl"))
+                    .copied();
+                if material != parsed.current_material() {
+                    parsed.start_run(None, material);
+                }
+                Ok(())
+            }
+            Some("mtllib") => {
+                parsed.material_library(dir, rest(statement, "mtllib"));
+                Ok(())
+            }
+            _ => Ok(()),
+        };
+        result.map_err(|kind| Error::new(path, Some(Location::Line(n + 1)), kind))?;
     }
+    Ok(parsed)
 }
 
 fn convert_material(m: tobj::Material) -> Material {
@@ -222,8 +405,7 @@ fn convert_material(m: tobj::Material) -> Material {
     }
 }
 
-/// Reads an OBJ file's bytes; `.mtl` libraries are looked up beside the file. A missing or
-/// broken `.mtl` is not an error: the triangles keep their material indices, unnamed.
+/// Reads an OBJ file's bytes; `.mtl` libraries are looked up beside the file.
 pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     let not_obj = |found: String| {
         Error::new(
@@ -240,117 +422,43 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     }
     let text = std::str::from_utf8(bytes)
         .map_err(|e| not_obj(format!("binary data, not text (byte {})", e.valid_up_to())))?;
-    let text = join_continuations(text);
-    let checked = check_indices(path, &text)?;
-    let text = name_bare_usemtl(text, &checked.bare_usemtl);
-    let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
-    };
-    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |p| {
-        tobj::load_mtl(dir.join(p))
-    })
-    .map_err(|e| tobj_error(path, &text, e))?;
-    let materials: Vec<Material> = materials
-        .unwrap_or_default()
-        .into_iter()
-        .map(convert_material)
+    // A byte-order mark is not part of the first statement.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut parsed = parse(path, &join_continuations(text))?;
+    let any_material =
+        !parsed.materials.is_empty() || parsed.runs.iter().any(|r| r.material.is_some());
+    let triangle_count = parsed.triangles.len();
+    let groups: Vec<ObjGroup> = parsed
+        .runs
+        .iter()
+        .enumerate()
+        .map(|(i, run)| ObjGroup {
+            name: run.name.clone(),
+            triangles: run.first..parsed.runs.get(i + 1).map_or(triangle_count, |r| r.first),
+        })
         .collect();
-    let vertex_total: usize = models.iter().map(|m| m.mesh.positions.len() / 3).sum();
-    let has = |f: fn(&tobj::Mesh) -> bool| models.iter().any(|m| f(&m.mesh));
-    let (has_normals, has_uvs, has_colours) = (
-        has(|m| !m.normals.is_empty()),
-        has(|m| !m.texcoords.is_empty()),
-        has(|m| !m.vertex_color.is_empty()),
-    );
-    let mut positions = Vec::with_capacity(vertex_total);
-    let mut normals = Vec::new();
-    let mut uvs = Vec::new();
-    let mut colours = Vec::new();
-    let mut b = MeshBuilder::new();
-    let mut groups = Vec::with_capacity(models.len());
-    let any_material = !materials.is_empty() || models.iter().any(|m| m.mesh.material_id.is_some());
-    for model in &models {
-        let m = &model.mesh;
-        let base = positions.len() as u32;
-        let n = m.positions.len() / 3;
-        positions.extend(
-            m.positions
-                .chunks_exact(3)
-                .map(|c| Vec3::new(c[0], c[1], c[2])),
-        );
-        // Missing attributes in a group are filled so that every wedge has every attribute.
-        if has_normals {
-            if m.normals.len() == 3 * n {
-                normals.extend(
-                    m.normals
-                        .chunks_exact(3)
-                        .map(|c| Vec3::new(c[0], c[1], c[2])),
-                );
-            } else {
-                normals.resize(positions.len(), Vec3::ZERO);
-            }
+    let materials: Vec<u32> = if any_material {
+        let mut per_triangle = Vec::with_capacity(triangle_count);
+        for (run, group) in parsed.runs.iter().zip(&groups) {
+            let m = run.material.map_or(NO_MATERIAL, |i| i as u32);
+            per_triangle.resize(per_triangle.len() + group.triangles.len(), m);
         }
-        if has_uvs {
-            if m.texcoords.len() == 2 * n {
-                uvs.extend(m.texcoords.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
-            } else {
-                uvs.resize(positions.len(), Vec2::ZERO);
-            }
+        per_triangle
+    } else {
+        Vec::new()
+    };
+    let library = std::mem::take(&mut parsed.materials);
+    let (mut b, triangles) = if parsed.triangle_uvs.is_none() && parsed.triangle_normals.is_none() {
+        builder_over_positions(parsed)
+    } else {
+        builder_over_wedges(&parsed)
+    };
+    if materials.is_empty() {
+        b.add_triangles(triangles);
+    } else {
+        for (t, m) in triangles.into_iter().zip(materials) {
+            b.add_triangle_with_material(t, m);
         }
-        if has_colours {
-            if m.vertex_color.len() == 3 * n {
-                colours.extend(
-                    m.vertex_color
-                        .chunks_exact(3)
-                        .map(|c| Vec4::new(c[0], c[1], c[2], 1.0)),
-                );
-            } else {
-                colours.resize(positions.len(), Vec4::ONE);
-            }
-        }
-        let first = b.triangle_count();
-        let material = m.material_id.map_or(NO_MATERIAL, |i| i as u32);
-        for t in m.indices.chunks_exact(3) {
-            let t = [base + t[0], base + t[1], base + t[2]];
-            if any_material {
-                b.add_triangle_with_material(t, material);
-            } else {
-                b.add_triangle(t);
-            }
-        }
-        groups.push(ObjGroup {
-            name: model.name.clone(),
-            triangles: first..b.triangle_count(),
-        });
-    }
-    if positions.iter().any(|p| !p.is_finite()) {
-        if let Some((vertex, line, value)) = find_non_finite(&text) {
-            return Err(Error::new(
-                path,
-                Some(Location::Line(line)),
-                ErrorKind::NonFinite { vertex, value },
-            ));
-        }
-    }
-    // Unused positions join as wedges no triangle uses, with neutral attributes.
-    positions.extend_from_slice(&checked.unreferenced);
-    b.add_vertices(&positions);
-    let total = positions.len();
-    if has_normals {
-        normals.resize(total, Vec3::ZERO);
-        b.set_normals(normals);
-    }
-    if has_uvs {
-        uvs.resize(total, Vec2::ZERO);
-        b.add_uv_set(uvs);
-    }
-    if has_colours {
-        colours.resize(total, Vec4::ONE);
-        b.set_colors(colours);
     }
     let mesh = b
         .build()
@@ -358,10 +466,108 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     Ok(Model {
         format: Format::Obj,
         mesh,
-        materials,
+        materials: library,
         groups,
         scene: None,
     })
+}
+
+/// Without `vt` or `vn` in any face, the wedges are the file's vertices: no map at all.
+fn builder_over_positions(parsed: Parsed) -> (MeshBuilder, Vec<[u32; 3]>) {
+    let mut b = MeshBuilder::new();
+    b.add_vertices(&parsed.positions);
+    if !parsed.colours.is_empty() {
+        b.set_colors(parsed.colours);
+    }
+    (b, parsed.triangles)
+}
+
+/// One wedge per distinct (v, vt, vn) of the faces, in order of first use, then the positions
+/// no face uses. Returns the builder and the triangles over its wedges.
+fn builder_over_wedges(parsed: &Parsed) -> (MeshBuilder, Vec<[u32; 3]>) {
+    // The wedges at each position form a chain (`first` and `next`). A position has few
+    // wedges, one per side of a seam, so walking its chain is cheaper than hashing every
+    // corner.
+    let mut first = vec![MISSING; parsed.positions.len()];
+    let mut next: Vec<u32> = Vec::new();
+    let mut wedges: Vec<Corner> = Vec::new();
+    let mut wedge_of = |c: Corner| {
+        let mut w = first[c.v as usize];
+        while w != MISSING {
+            if wedges[w as usize] == c {
+                return w;
+            }
+            w = next[w as usize];
+        }
+        let w = wedges.len() as u32;
+        wedges.push(c);
+        next.push(first[c.v as usize]);
+        first[c.v as usize] = w;
+        w
+    };
+    let slots =
+        |corners: &Option<Vec<[u32; 3]>>, t: usize| corners.as_ref().map_or([MISSING; 3], |c| c[t]);
+    let triangles: Vec<[u32; 3]> = parsed
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(t, &v)| {
+            let (vt, vn) = (
+                slots(&parsed.triangle_uvs, t),
+                slots(&parsed.triangle_normals, t),
+            );
+            [0, 1, 2].map(|k| {
+                wedge_of(Corner {
+                    v: v[k],
+                    vt: vt[k],
+                    vn: vn[k],
+                })
+            })
+        })
+        .collect();
+    for (v, &w) in first.iter().enumerate() {
+        if w == MISSING {
+            wedges.push(Corner {
+                v: v as u32,
+                vt: MISSING,
+                vn: MISSING,
+            });
+        }
+    }
+    let mut b = MeshBuilder::new();
+    let positions: Vec<Vec3> = wedges
+        .iter()
+        .map(|w| parsed.positions[w.v as usize])
+        .collect();
+    b.add_vertices(&positions);
+    fn attribute<T: Copy>(slot: u32, values: &[T], missing: T) -> T {
+        values.get(slot as usize).copied().unwrap_or(missing)
+    }
+    if parsed.triangle_uvs.is_some() {
+        b.add_uv_set(
+            wedges
+                .iter()
+                .map(|w| attribute(w.vt, &parsed.uvs, Vec2::ZERO))
+                .collect(),
+        );
+    }
+    if parsed.triangle_normals.is_some() {
+        b.set_normals(
+            wedges
+                .iter()
+                .map(|w| attribute(w.vn, &parsed.normals, Vec3::ZERO))
+                .collect(),
+        );
+    }
+    if !parsed.colours.is_empty() {
+        b.set_colors(
+            wedges
+                .iter()
+                .map(|w| parsed.colours[w.v as usize])
+                .collect(),
+        );
+    }
+    (b, triangles)
 }
 
 /// Writes `mesh` as OBJ: welded positions as `v`, one `vt` (first UV set) and one `vn` per
@@ -530,6 +736,81 @@ mod tests {
         assert_eq!(back.mesh.triangles(), m.mesh.triangles());
         assert_eq!(back.materials[1].name, "blue");
         assert_eq!(back.mesh.materials(), &[1, 0]);
+    }
+
+    #[test]
+    fn without_vt_or_vn_the_wedges_are_the_file_vertices_in_order() {
+        let m = read_text("v 0 0 0\nv 9 9 9\nv 1 0 0\nv 0 1 0\nf 4 3 1\n").unwrap();
+        assert_eq!(m.mesh.positions()[1], Vec3::splat(9.0));
+        assert_eq!(m.mesh.triangles(), &[[3, 2, 0]]);
+        assert!(m.mesh.wedges_are_positions());
+    }
+
+    #[test]
+    fn corners_without_vt_get_a_zero_uv_beside_corners_with_one() {
+        let m = read_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5\nf 1/1 2/1 3/1\nf 1 3 2\n").unwrap();
+        let uvs = &m.mesh.attributes().uvs[0];
+        let corners = m.mesh.corners();
+        assert_eq!(uvs[corners[0][1] as usize], Vec2::new(0.5, 0.0));
+        assert_eq!(uvs[corners[1][1] as usize], Vec2::ZERO);
+        assert_eq!(m.mesh.wedge_count(), 6);
+    }
+
+    #[test]
+    fn vertex_colours_and_w_are_read() {
+        let m = read_text("v 0 0 0 1 0 0\nv 2 0 0 2\nv 0 1 0 0 0 1\nf 1 2 3\n").unwrap();
+        assert_eq!(m.mesh.positions()[1], Vec3::X);
+        let colours = m.mesh.attributes().colors.as_ref().unwrap();
+        assert_eq!(
+            colours,
+            &[Vec4::new(1.0, 0.0, 0.0, 1.0), Vec4::ONE, Vec4::Z + Vec4::W]
+        );
+    }
+
+    #[test]
+    fn an_unused_non_finite_vertex_is_reported_with_its_line() {
+        let e = read_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1e39\nf 1 2 3\n").unwrap_err();
+        assert!(
+            matches!(e.kind, ErrorKind::NonFinite { vertex: 3, .. }),
+            "{e}"
+        );
+        assert_eq!(e.location, Some(Location::Line(4)));
+    }
+
+    #[test]
+    fn groups_before_any_name_are_unnamed_and_a_material_change_splits_a_group() {
+        let m = read_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no  part one \nf 1 2 3\n").unwrap();
+        let names: Vec<&str> = m.groups.iter().map(|g| g.name.as_str()).collect();
+        assert_eq!(names, ["", "part one"]);
+        assert_eq!(m.groups[1].triangles, 1..2);
+    }
+
+    #[test]
+    fn face_indices_parse_as_i64_from_str_does() {
+        for field in [
+            "1",
+            "+7",
+            "-3",
+            "0",
+            "-0",
+            "",
+            "-",
+            "+",
+            "1x",
+            "x",
+            " 1",
+            "9223372036854775807",
+            "9223372036854775808",
+            "-9223372036854775808",
+            "00012",
+            "1.0",
+        ] {
+            assert_eq!(
+                index(field.as_bytes()),
+                field.parse::<i64>().ok(),
+                "{field:?}"
+            );
+        }
     }
 
     #[test]
