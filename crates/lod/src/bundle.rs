@@ -38,6 +38,10 @@ pub struct BundleReport {
     pub measure_seconds: f64,
 }
 
+/// Gives the decimator's per-position importance for a source mesh: called with the mesh's
+/// index and its merged primitives.
+pub type Importance<'a, E> = dyn FnMut(usize, &curvlod_mesh::Mesh) -> Result<Vec<f32>, E> + 'a;
+
 /// What [`bundle`] made: the scene with `MSFT_lod` nodes, a report per source mesh, and
 /// where each source mesh's levels are, for writing levels one by one.
 #[derive(Clone, Debug)]
@@ -82,7 +86,7 @@ impl Bundle {
 pub fn bundle<E: From<LodError>>(
     scene: &Scene,
     options: &LodOptions,
-    importance: &mut dyn FnMut(usize, &curvlod_mesh::Mesh) -> Result<Vec<f32>, E>,
+    importance: &mut Importance<E>,
     progress: &mut dyn FnMut(usize, Progress),
 ) -> Result<Bundle, E> {
     let mut out = scene.clone();

@@ -193,7 +193,7 @@ impl LodChain {
                 })
             })
             .collect::<Result<_, LodError>>()?;
-        levels.sort_by(|a, b| b.mesh.triangle_count().cmp(&a.mesh.triangle_count()));
+        levels.sort_by_key(|l| std::cmp::Reverse(l.mesh.triangle_count()));
         let errors: Vec<f64> = levels.iter().map(|l| l.error.max).collect();
         for (level, c) in levels.iter_mut().zip(options.coverage.thresholds(&errors)) {
             level.coverage = c;

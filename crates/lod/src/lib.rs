@@ -17,7 +17,7 @@ mod bundle;
 mod chain;
 mod coverage;
 
-pub use bundle::{bundle, Bundle, BundleReport};
+pub use bundle::{bundle, Bundle, BundleReport, Importance};
 pub use chain::{LevelSummary, Levels, LodChain, LodLevel, LodOptions};
 pub use coverage::Coverage;
 

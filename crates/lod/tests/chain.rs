@@ -96,7 +96,7 @@ fn error_bounded_levels_respect_their_bounds() {
     );
     for (level, bound) in chain.levels.iter().zip([0.0, 0.0005, 0.002, 0.01]) {
         assert!(
-            level.collapse_error <= bound as f64 + 1e-9,
+            level.collapse_error <= bound + 1e-9,
             "{} > {bound}",
             level.collapse_error
         );

@@ -119,6 +119,9 @@ pub struct Fidelity {
     pub quality: TriangleQuality,
 }
 
+/// What [`Reference::project`] returns.
+type Projections = (Vec<Nearest>, Vec<(SampleKind, f64)>);
+
 /// An original mesh sampled and indexed once, to compare several simplified meshes against
 /// (the levels of a chain): [`Comparison::against`] then samples and indexes only the
 /// simplified side.
@@ -158,12 +161,10 @@ impl<'a> Reference<'a> {
             .map_or(0.0, |b| b.diagonal() as f64)
     }
 
-    /// Samples and indexes `simplified`, then projects each side's samples onto the other.
-    #[allow(clippy::type_complexity)]
-    fn project(
-        &self,
-        simplified: &Mesh,
-    ) -> Result<(Vec<Nearest>, Vec<(SampleKind, f64)>), MetricsError> {
+    /// Samples and indexes `simplified`, then projects each side's samples onto the other:
+    /// the nearest point on `simplified` of each of the reference's samples, and the kind
+    /// and distance to the reference of each of `simplified`'s.
+    fn project(&self, simplified: &Mesh) -> Result<Projections, MetricsError> {
         if simplified.area() <= 0.0 {
             return Err(MetricsError::NoSurface {
                 mesh: "the simplified mesh",
