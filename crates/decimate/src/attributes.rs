@@ -42,11 +42,16 @@ impl Layout {
         out
     }
 
-    /// Wedge `w`'s channels.
+    /// Wedge `w`'s channels. Normals are normalized: the attribute weights and the quadrics
+    /// assume unit normals, and files do not always hold them (the horse's PLY normals run
+    /// from 0.05 to 13 in length). Left as they are, the lengths make a field that varies
+    /// across the surface for no geometric reason, the attribute quadrics then outweigh the
+    /// geometric ones, and the placement follows the lengths off the surface.
     pub(crate) fn gather(&self, a: &Attributes, w: usize, out: &mut [f64]) {
         let mut i = 0;
         if let Some(n) = &a.normals {
-            out[i..i + 3].copy_from_slice(&n[w].as_dvec3().to_array());
+            let unit = n[w].as_dvec3().normalize_or_zero();
+            out[i..i + 3].copy_from_slice(&unit.to_array());
             i += 3;
         }
         for uv in &a.uvs {

@@ -429,3 +429,41 @@ proptest! {
         prop_assert_eq!(out.record.replay(&m, out.report.triangles).unwrap(), out.mesh);
     }
 }
+
+/// A bumpy sphere with per-vertex normals scaled by `length(i)`, as scanners and some
+/// exporters write them (the horse's PLY normals run from 0.05 to 13 in length).
+fn sphere_with_scaled_normals(length: impl Fn(usize) -> f32) -> Mesh {
+    let s = bumpy_sphere(4, 5);
+    let mut b = MeshBuilder::new();
+    b.add_vertices(s.positions());
+    b.set_normals(
+        s.vertex_normals()
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| n * length(i))
+            .collect(),
+    );
+    for &t in s.triangles() {
+        b.add_triangle(t);
+    }
+    b.build().unwrap()
+}
+
+#[test]
+fn the_length_of_input_normals_does_not_change_the_geometric_error() {
+    let unit = simplify(&sphere_with_scaled_normals(|_| 1.0), &to(300)).unwrap();
+    let scaled = simplify(
+        &sphere_with_scaled_normals(|i| {
+            let h = (i as u32).wrapping_mul(2654435761) >> 8;
+            0.05 + 13.0 * (h as f32 / (1u32 << 24) as f32)
+        }),
+        &to(300),
+    )
+    .unwrap();
+    assert!(
+        scaled.report.max_error <= 1.1 * unit.report.max_error,
+        "unit normals: {}, scaled normals: {}",
+        unit.report.max_error,
+        scaled.report.max_error
+    );
+}
