@@ -29,7 +29,8 @@ use thiserror::Error;
 /// Per-wedge attributes. Every present array has one entry per wedge.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Attributes {
-    /// Unit normals, one per wedge.
+    /// Normals, one per wedge, as the file stores them: usually unit length, but not always
+    /// (some scans store unnormalized ones), so algorithms normalize before they compare.
     pub normals: Option<Vec<Vec3>>,
     /// Texture coordinate sets (TEXCOORD_0, TEXCOORD_1, ...), each one per wedge.
     pub uvs: Vec<Vec<Vec2>>,
