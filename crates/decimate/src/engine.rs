@@ -819,16 +819,17 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             plan.error_sq.sqrt() as f32,
         );
         self.collapses += 1;
-        // The kept vertex's old edges keep their queue entries, stale now: a collapse only adds
-        // to quadrics, so the old cost is a lower bound and the edge is re-costed when it
-        // surfaces (most never do, and one that went stale many times is re-costed once). Only
-        // the edges the kept vertex inherits from the removed one are new to the queue.
-        s.nbr_r.sort_unstable();
-        s.nbr_r.dedup();
-        for &x in &s.nbr_r {
-            if x != k && !s.nbr_k.contains(&x) {
-                self.requeue(k, x);
-            }
+        // The removed vertex's edges went stale with its version; the kept vertex's edges get
+        // new costs.
+        s.nbr_k.clear();
+        for &f in self.faces(k) {
+            s.nbr_k
+                .extend(self.tris[f as usize].iter().filter(|&&x| x != k));
+        }
+        s.nbr_k.sort_unstable();
+        s.nbr_k.dedup();
+        for &x in &s.nbr_k {
+            self.requeue(k, x);
         }
     }
 
@@ -898,15 +899,9 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
                     self.refusals.overshoot += 1;
                     break;
                 }
-                let Some((a, b, current)) = self.queue.pop(&self.version, &self.dead) else {
+                let Some((a, b)) = self.queue.pop(&self.version) else {
                     break;
                 };
-                // A stale cost is a lower bound (merging quadrics only adds error): re-cost the
-                // edge and let it wait for its turn.
-                if !current {
-                    self.requeue(a, b);
-                    continue;
-                }
                 let mut buf = std::mem::take(&mut self.attr_buf);
                 let plan = self.evaluate(a, b, &mut buf);
                 self.attr_buf = buf;
