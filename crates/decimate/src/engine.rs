@@ -17,7 +17,7 @@ use crate::quadric::{
     add_attribute_plane, attribute_gradients, attribute_stride, optimal_attributes,
     reduced_attribute_quadric, Quadric,
 };
-use crate::queue::CollapseQueue;
+use crate::queue::{cost_bits, VertexHeap};
 use crate::record::CollapseRecord;
 use crate::{
     target_triangles, DecimateError, Progress, Simplified, SimplifyOptions, SimplifyReport,
@@ -26,6 +26,10 @@ use crate::{
 
 /// Marks a removed triangle.
 const DEAD: u32 = u32::MAX;
+
+/// The cached key of an edge that is not in the queue: no collapse of it is allowed, or it was
+/// refused and waits for one of its vertices to change. Above every [`cost_bits`] value.
+const NO_EDGE: u32 = u32::MAX;
 
 /// An optimal position farther than this many edge lengths from the edge's midpoint is not
 /// trusted: a nearly singular but accepted system can still put the minimizer far out along a
@@ -99,7 +103,7 @@ enum Refusal {
     Invalid,
 }
 
-struct Engine<'m, Q> {
+struct Engine<'m> {
     mesh: &'m Mesh,
     pos: Vec<DVec3>,
     out_pos: Vec<Vec3>,
@@ -109,7 +113,6 @@ struct Engine<'m, Q> {
     kind: Vec<VertexKind>,
     importance: Vec<f32>,
     lambda: f64,
-    version: Vec<u32>,
     dead: Vec<bool>,
     tris: Vec<[u32; 3]>,
     /// Per-triangle wedges; empty when attributes are ignored (wedges are positions).
@@ -126,7 +129,10 @@ struct Engine<'m, Q> {
     cos_max_turn: f64,
     min_quality: f64,
     record: CollapseRecord,
-    queue: Q,
+    queue: VertexHeap,
+    /// The cached queue key of every triangle's edges (slot `s` is the edge from corner `s` to
+    /// corner `s + 1`), or [`NO_EDGE`]: an edge's key is written into every triangle on it.
+    edge_key: Vec<[u32; 3]>,
     largest_error_sq: f64,
     collapses: usize,
     refusals: Refusals,
@@ -140,6 +146,8 @@ struct Engine<'m, Q> {
 /// Reused buffers.
 #[derive(Default)]
 struct Scratch {
+    /// `(neighbour, triangle)` for every triangle edge at a vertex.
+    around: Vec<(u32, u32)>,
     faces_r: Vec<u32>,
     faces_k: Vec<u32>,
     nbr_r: Vec<u32>,
@@ -149,12 +157,12 @@ struct Scratch {
 }
 
 /// Runs a simplification with queue `Q`.
-pub(crate) fn run<Q: CollapseQueue>(
+pub(crate) fn run(
     mesh: &Mesh,
     options: &SimplifyOptions,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Simplified, DecimateError> {
-    let mut engine = Engine::<Q>::new(mesh, options);
+    let mut engine = Engine::new(mesh, options);
     engine.simplify(progress);
     engine.finish()
 }
@@ -178,7 +186,7 @@ fn slot(t: &[u32; 3], v: u32) -> usize {
     (t[1] == v) as usize + 2 * (t[2] == v) as usize
 }
 
-impl<'m, Q: CollapseQueue> Engine<'m, Q> {
+impl<'m> Engine<'m> {
     fn new(mesh: &'m Mesh, o: &SimplifyOptions) -> Self {
         let n = mesh.vertex_count();
         let (origin, diagonal) = match mesh.bounding_box() {
@@ -242,7 +250,6 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
                 Vec::new()
             },
             lambda: o.curvature_weight as f64,
-            version: vec![0; n],
             dead: vec![false; n],
             tris,
             corners,
@@ -260,7 +267,8 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             cos_max_turn: (o.max_normal_change_degrees as f64).to_radians().cos(),
             min_quality: o.min_quality as f64,
             record: CollapseRecord::default(),
-            queue: Q::default(),
+            queue: VertexHeap::new(n),
+            edge_key: vec![[NO_EDGE; 3]; mesh.triangle_count()],
             largest_error_sq: 0.0,
             collapses: 0,
             refusals: Refusals::default(),
@@ -300,7 +308,7 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
         (self.wedge(f, s), m)
     }
 
-    /// The number of live triangles on edge `(a, b)` and the first two of them.
+    /// The number of live triangles on edge `(a, b)` and the two smallest of them, in order.
     fn edge_faces(&self, a: u32, b: u32) -> (usize, [u32; 2]) {
         let (x, y) = if self.fcount[a as usize] <= self.fcount[b as usize] {
             (a, b)
@@ -311,8 +319,10 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
         let mut count = 0;
         for &f in self.faces(x) {
             if self.tris[f as usize].contains(&y) {
-                if count < 2 {
-                    out[count] = f;
+                if f < out[0] {
+                    out = [f, out[0]];
+                } else if f < out[1] {
+                    out[1] = f;
                 }
                 count += 1;
             }
@@ -495,12 +505,24 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
 
     /// The best collapse of edge `(a, b)` allowed by the kind rules, or `None`.
     fn evaluate(&self, a: u32, b: u32, buf: &mut [f64]) -> Option<Plan> {
+        let (count, ef) = self.edge_faces(a, b);
+        self.evaluate_on(a, b, count, ef, buf)
+    }
+
+    /// [`Engine::evaluate`], given [`Engine::edge_faces`]`(a, b)`.
+    fn evaluate_on(
+        &self,
+        a: u32,
+        b: u32,
+        count: usize,
+        ef: [u32; 2],
+        buf: &mut [f64],
+    ) -> Option<Plan> {
         let (ka, kb) = (self.kind[a as usize].index(), self.kind[b as usize].index());
         let (mut ab, mut ba) = (CAN_COLLAPSE[ka][kb], CAN_COLLAPSE[kb][ka]);
         if !(ab || ba) {
             return None;
         }
-        let (count, ef) = self.edge_faces(a, b);
         if count == 0 {
             return None;
         }
@@ -808,8 +830,6 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             }
         }
         self.dead[r as usize] = true;
-        self.version[r as usize] = self.version[r as usize].wrapping_add(1);
-        self.version[k as usize] = self.version[k as usize].wrapping_add(1);
         self.largest_error_sq = self.largest_error_sq.max(plan.error_sq);
         self.record.push(
             r,
@@ -819,29 +839,115 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             plan.error_sq.sqrt() as f32,
         );
         self.collapses += 1;
-        // The removed vertex's edges went stale with its version; the kept vertex's edges get
-        // new costs.
-        s.nbr_k.clear();
+        // The removed vertex leaves the queue; every edge of the kept vertex gets a new cost,
+        // and the kept vertex and its neighbours their new cheapest edges.
+        self.queue.set(r, None);
+        // Each neighbour with the kept vertex's triangles on their edge, found in one pass over
+        // those triangles (they are in cache): sorted by neighbour, then triangle.
+        s.around.clear();
         for &f in self.faces(k) {
-            s.nbr_k
-                .extend(self.tris[f as usize].iter().filter(|&&x| x != k));
+            let t = self.tris[f as usize];
+            let sk = slot(&t, k);
+            s.around.push((t[(sk + 1) % 3], f));
+            s.around.push((t[(sk + 2) % 3], f));
         }
-        s.nbr_k.sort_unstable();
-        s.nbr_k.dedup();
-        for &x in &s.nbr_k {
-            self.requeue(k, x);
+        s.around.sort_unstable();
+        let mut i = 0;
+        while i < s.around.len() {
+            let x = s.around[i].0;
+            let mut j = i + 1;
+            while j < s.around.len() && s.around[j].0 == x {
+                j += 1;
+            }
+            let ef = [
+                s.around[i].1,
+                if j > i + 1 { s.around[i + 1].1 } else { DEAD },
+            ];
+            let key = self.cost_on(k, x, j - i, ef);
+            for &(_, f) in &s.around[i..j] {
+                let t = self.tris[f as usize];
+                let sk = slot(&t, k);
+                let e = if t[(sk + 1) % 3] == x {
+                    sk
+                } else {
+                    (sk + 2) % 3
+                };
+                self.edge_key[f as usize][e] = key;
+            }
+            // A neighbour's other edges kept their keys: unless its cheapest edge was one that
+            // changed (to r or k), the new cheapest is the old one or the new edge to k.
+            let best = match self.queue.edge_of(x) {
+                Some(old) if ![r, k].contains(&old.1) && ![r, k].contains(&old.2) => {
+                    let new = (key, k.min(x), k.max(x));
+                    Some(if key != NO_EDGE && new < old {
+                        new
+                    } else {
+                        old
+                    })
+                }
+                _ => self.cheapest_edge(x),
+            };
+            if best != self.queue.edge_of(x) {
+                self.queue.set(x, best);
+            }
+            i = j;
+        }
+        self.queue.set(k, self.cheapest_edge(k));
+    }
+
+    /// The queue key of edge `(a, b)`: its best collapse's cost, or [`NO_EDGE`].
+    fn cost(&mut self, a: u32, b: u32) -> u32 {
+        let (count, ef) = self.edge_faces(a, b);
+        self.cost_on(a, b, count, ef)
+    }
+
+    /// [`Engine::cost`], given [`Engine::edge_faces`]`(a, b)`.
+    fn cost_on(&mut self, a: u32, b: u32, count: usize, ef: [u32; 2]) -> u32 {
+        let (lo, hi) = (a.min(b), a.max(b));
+        let mut buf = std::mem::take(&mut self.attr_buf);
+        let plan = self.evaluate_on(lo, hi, count, ef, &mut buf);
+        self.attr_buf = buf;
+        plan.map_or(NO_EDGE, |plan| cost_bits(plan.priority as f32))
+    }
+
+    /// Writes `key` for edge `(v, x)` into every live triangle on it.
+    fn set_edge_key(&mut self, v: u32, x: u32, key: u32) {
+        let (s, n) = (
+            self.fstart[v as usize] as usize,
+            self.fcount[v as usize] as usize,
+        );
+        for &f in &self.frefs[s..s + n] {
+            let t = self.tris[f as usize];
+            let sv = slot(&t, v);
+            if t[(sv + 1) % 3] == x {
+                self.edge_key[f as usize][sv] = key;
+            } else if t[(sv + 2) % 3] == x {
+                self.edge_key[f as usize][(sv + 2) % 3] = key;
+            }
         }
     }
 
-    fn requeue(&mut self, a: u32, b: u32) {
-        let (lo, hi) = (a.min(b), a.max(b));
-        let mut buf = std::mem::take(&mut self.attr_buf);
-        let plan = self.evaluate(lo, hi, &mut buf);
-        self.attr_buf = buf;
-        if let Some(plan) = plan {
-            let stamp = self.version[lo as usize].wrapping_add(self.version[hi as usize]);
-            self.queue.set(lo, hi, plan.priority as f32, stamp);
+    /// Vertex `v`'s cheapest queued edge, `(cost bits, a, b)` with `a < b`, ties to the smaller
+    /// edge.
+    fn cheapest_edge(&self, v: u32) -> Option<(u32, u32, u32)> {
+        let mut best: Option<(u32, u32, u32)> = None;
+        for &f in self.faces(v) {
+            let (t, keys) = (self.tris[f as usize], self.edge_key[f as usize]);
+            let sv = slot(&t, v);
+            for (key, x) in [
+                (keys[sv], t[(sv + 1) % 3]),
+                (keys[(sv + 2) % 3], t[(sv + 2) % 3]),
+            ] {
+                if key == NO_EDGE {
+                    continue;
+                }
+                let candidate = (key, v.min(x), v.max(x));
+                if best.is_none_or(|b| candidate < b) {
+                    best = Some(candidate);
+                }
+            }
         }
+        best
     }
 
     fn compact_face_lists(&mut self) {
@@ -870,10 +976,16 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
             nbr.sort_unstable();
             nbr.dedup();
             for &x in &nbr {
-                self.requeue(v, x);
+                let key = self.cost(v, x);
+                self.set_edge_key(v, x, key);
             }
         }
         self.scratch.nbr_k = nbr;
+        for v in 0..self.pos.len() as u32 {
+            if !self.dead[v as usize] {
+                self.queue.set(v, self.cheapest_edge(v));
+            }
+        }
     }
 
     fn simplify(&mut self, progress: &mut dyn FnMut(Progress)) {
@@ -899,16 +1011,21 @@ impl<'m, Q: CollapseQueue> Engine<'m, Q> {
                     self.refusals.overshoot += 1;
                     break;
                 }
-                let Some((a, b)) = self.queue.pop(&self.version) else {
+                let Some((a, b)) = self.queue.peek() else {
                     break;
                 };
                 let mut buf = std::mem::take(&mut self.attr_buf);
                 let plan = self.evaluate(a, b, &mut buf);
                 self.attr_buf = buf;
-                if let Some(plan) = plan {
-                    if self.try_collapse(&plan) && self.collapses.is_multiple_of(PROGRESS_EVERY) {
+                if plan.is_some_and(|plan| self.try_collapse(&plan)) {
+                    if self.collapses.is_multiple_of(PROGRESS_EVERY) {
                         report(self.live);
                     }
+                } else {
+                    // Refused: out of the queue until one of its vertices changes.
+                    self.set_edge_key(a, b, NO_EDGE);
+                    self.queue.set(a, self.cheapest_edge(a));
+                    self.queue.set(b, self.cheapest_edge(b));
                 }
             }
             // Another pass can only help when validity checks refused something and more

@@ -246,7 +246,7 @@ pub fn simplify_with_progress(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Simplified, DecimateError> {
     check_options(mesh, options)?;
-    engine::run::<queue::LazyHeap>(mesh, options, progress)
+    engine::run(mesh, options, progress)
 }
 
 /// The target count for `target` on a mesh of `triangles` triangles.

@@ -1,131 +1,182 @@
 //! The queue of candidate edge collapses, cheapest first.
 //!
-//! Two implementations were measured (BENCHMARKS.md, "Queue"): the `priority-queue` crate's
-//! indexed heap, which updates and removes entries in place but hashes every edge key, and a
-//! lazily invalidated heap, which only pushes and recognizes stale entries by a version stamp
-//! when they surface. The lazy heap was faster (about 1.4× on the turbine blade at ratio 0.1,
-//! and 10 % fewer instructions on the bunny) and is the one kept; commit 4569d58 has both.
+//! Three designs were measured (BENCHMARKS.md, "Queue"). The `priority-queue` crate's indexed
+//! heap over edges hashes every edge key. A lazily invalidated heap over edges only pushes, and
+//! recognizes stale entries by a version stamp when they surface: it beat the crate by 1.4× on
+//! the turbine blade, but nearly every entry it ever holds goes stale and is popped anyway —
+//! about nine root-to-leaf walks per collapse through a heap larger than the L2 cache.
+//!
+//! The heap kept here is indexed by *vertex*: each live vertex holds one entry, keyed by its
+//! cheapest edge (the engine caches every edge's cost, so that key is a scan of the vertex's
+//! triangles, not a re-evaluation). The cheapest vertex entry is the cheapest edge overall,
+//! with the same tie rule, so the collapses and their order are exactly those of the edge heap;
+//! but the heap has a third of the entries, fits in L2, and is updated in place: a collapse
+//! costs one in-place update per vertex around it instead of nine stale pops.
 
-/// A queue of edges `(a, b)`, `a < b`, keyed by cost; ties go to the smaller pair, so that the
-/// order is the same on every run.
-pub(crate) trait CollapseQueue: Default {
-    /// Sets the cost of edge `(a, b)`; `stamp` is the sum of the two vertices' versions now.
-    fn set(&mut self, a: u32, b: u32, cost: f32, stamp: u32);
-    /// The cheapest edge still current, given every vertex's version.
-    fn pop(&mut self, version: &[u32]) -> Option<(u32, u32)>;
-    /// Empties the queue.
-    fn clear(&mut self);
-}
+/// The key of an edge `(a, b)`, `a < b`, with cost bits `cost`: one integer whose order is
+/// cost first, then the smaller vertex, then the larger, then the vertex holding the entry
+/// (two vertices can both hold their common edge; either may surface first).
+type Entry = u128;
 
-/// Costs are finite and `>= 0`, where the bits of an `f32` order like the numbers.
-fn key(cost: f32) -> u32 {
+/// A cost with the bits of a finite `f32 >= 0` orders like the number; see [`cost_bits`].
+pub(crate) fn cost_bits(cost: f32) -> u32 {
     cost.max(0.0).to_bits()
 }
 
-/// A heap entry: `key` is the cost's bits above the smaller vertex, so that one integer
-/// comparison orders by cost and then by edge.
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-struct Entry {
-    key: u64,
-    b: u32,
-    stamp: u32,
+fn entry(cost: u32, a: u32, b: u32, v: u32) -> Entry {
+    (cost as u128) << 96 | (a as u128) << 64 | (b as u128) << 32 | v as u128
 }
 
-impl Entry {
-    fn a(&self) -> u32 {
-        self.key as u32
-    }
+fn holder(e: Entry) -> u32 {
+    e as u32
 }
 
-/// Children per node of the heap. With 16-byte entries, four children fill one 64-byte cache
-/// line, and the tree is half as deep as a binary one: a pop, which walks from the root to a
-/// leaf, touches about half as many lines. Measured on the turbine blade (BENCHMARKS.md).
+/// Children per node. Four 16-byte entries fill one 64-byte cache line, and the lines are
+/// aligned so that the children of a node always share one.
 const ARITY: usize = 4;
 
-/// A 4-ary min-heap whose entries go stale when either vertex's version moves on. Stale
-/// entries are skipped when popped, and swept out whenever the heap has doubled since the last
-/// sweep, so that it holds at most about twice the live edges.
+/// One cache line of entries, aligned as one.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Line([Entry; ARITY]);
+
+/// Logical node `i` lives at slot `i + SHIFT`, so that the children of node `i` (logical
+/// `ARITY·i + 1 ..= ARITY·i + ARITY`) are exactly line `i + 1`.
+const SHIFT: usize = ARITY - 1;
+
+/// Marks a vertex without an entry.
+const ABSENT: u32 = u32::MAX;
+
+/// A 4-ary min-heap with at most one entry per vertex, updated and removed in place.
 #[derive(Default)]
-pub(crate) struct LazyHeap {
-    heap: Vec<Entry>,
-    sweep_at: usize,
+pub(crate) struct VertexHeap {
+    lines: Vec<Line>,
+    len: usize,
+    /// Each vertex's node, or [`ABSENT`].
+    at: Vec<u32>,
 }
 
-impl LazyHeap {
-    fn sift_up(&mut self, mut i: usize) {
-        let e = self.heap[i];
-        while i > 0 {
-            let parent = (i - 1) / ARITY;
-            if self.heap[parent] <= e {
-                break;
-            }
-            self.heap[i] = self.heap[parent];
-            i = parent;
+impl VertexHeap {
+    /// An empty heap for vertices `0..n`.
+    pub(crate) fn new(n: usize) -> Self {
+        VertexHeap {
+            lines: Vec::new(),
+            len: 0,
+            at: vec![ABSENT; n],
         }
-        self.heap[i] = e;
     }
 
-    fn sift_down(&mut self, mut i: usize) {
-        let n = self.heap.len();
-        let e = self.heap[i];
-        loop {
-            let first = ARITY * i + 1;
-            if first >= n {
+    fn get(&self, i: usize) -> Entry {
+        let s = i + SHIFT;
+        self.lines[s / ARITY].0[s % ARITY]
+    }
+
+    fn put(&mut self, i: usize, e: Entry) {
+        let s = i + SHIFT;
+        self.lines[s / ARITY].0[s % ARITY] = e;
+        self.at[holder(e) as usize] = i as u32;
+    }
+
+    fn sift_up(&mut self, mut i: usize, e: Entry) {
+        while i > 0 {
+            let parent = (i - 1) / ARITY;
+            let p = self.get(parent);
+            if p <= e {
                 break;
             }
-            let mut best = first;
-            for c in first + 1..(first + ARITY).min(n) {
-                if self.heap[c] < self.heap[best] {
+            self.put(i, p);
+            i = parent;
+        }
+        self.put(i, e);
+    }
+
+    fn sift_down(&mut self, mut i: usize, e: Entry) {
+        loop {
+            let first = ARITY * i + 1;
+            if first >= self.len {
+                break;
+            }
+            let line = &self.lines[i + 1].0;
+            let mut best = 0;
+            for c in 1..(self.len - first).min(ARITY) {
+                if line[c] < line[best] {
                     best = c;
                 }
             }
-            if self.heap[best] >= e {
+            let child = line[best];
+            if child >= e {
                 break;
             }
-            self.heap[i] = self.heap[best];
-            i = best;
+            self.put(i, child);
+            i = first + best;
         }
-        self.heap[i] = e;
-    }
-}
-
-impl CollapseQueue for LazyHeap {
-    fn set(&mut self, a: u32, b: u32, cost: f32, stamp: u32) {
-        self.heap.push(Entry {
-            key: (key(cost) as u64) << 32 | a as u64,
-            b,
-            stamp,
-        });
-        self.sift_up(self.heap.len() - 1);
+        self.put(i, e);
     }
 
-    fn pop(&mut self, version: &[u32]) -> Option<(u32, u32)> {
-        let current =
-            |e: &Entry| version[e.a() as usize].wrapping_add(version[e.b as usize]) == e.stamp;
-        if self.heap.len() > self.sweep_at.max(1024) {
-            self.heap.retain(current);
-            for i in (0..self.heap.len() / ARITY + 1).rev() {
-                if i < self.heap.len() {
-                    self.sift_down(i);
+    /// Places `e` at node `i`, which held `old`, and restores the heap order.
+    fn replace(&mut self, i: usize, old: Entry, e: Entry) {
+        if e < old {
+            self.sift_up(i, e);
+        } else {
+            self.sift_down(i, e);
+        }
+    }
+
+    /// Sets vertex `v`'s cheapest edge to `(a, b)` at cost bits `cost`, or removes `v`'s entry
+    /// when `edge` is `None`.
+    pub(crate) fn set(&mut self, v: u32, edge: Option<(u32, u32, u32)>) {
+        let i = self.at[v as usize];
+        match (edge, i) {
+            (None, ABSENT) => {}
+            (None, i) => {
+                let i = i as usize;
+                let old = self.get(i);
+                self.at[v as usize] = ABSENT;
+                self.len -= 1;
+                if i < self.len {
+                    let last = self.get(self.len);
+                    self.replace(i, old, last);
                 }
             }
-            self.sweep_at = 2 * self.heap.len();
-        }
-        while !self.heap.is_empty() {
-            let top = self.heap.swap_remove(0);
-            if !self.heap.is_empty() {
-                self.sift_down(0);
+            (Some((cost, a, b)), ABSENT) => {
+                if self.len + 1 + SHIFT > self.lines.len() * ARITY {
+                    self.lines.push(Line([Entry::MAX; ARITY]));
+                }
+                self.len += 1;
+                self.sift_up(self.len - 1, entry(cost, a, b, v));
             }
-            if current(&top) {
-                return Some((top.a(), top.b));
+            (Some((cost, a, b)), i) => {
+                let i = i as usize;
+                let old = self.get(i);
+                self.replace(i, old, entry(cost, a, b, v));
             }
         }
-        None
     }
 
-    fn clear(&mut self) {
-        self.heap.clear();
-        self.sweep_at = 0;
+    /// Vertex `v`'s entry: `(cost bits, a, b)`, as last set.
+    pub(crate) fn edge_of(&self, v: u32) -> Option<(u32, u32, u32)> {
+        let i = self.at[v as usize];
+        (i != ABSENT).then(|| {
+            let e = self.get(i as usize);
+            ((e >> 96) as u32, (e >> 64) as u32, (e >> 32) as u32)
+        })
+    }
+
+    /// The cheapest edge `(a, b)` of all, without removing it.
+    pub(crate) fn peek(&self) -> Option<(u32, u32)> {
+        (self.len > 0).then(|| {
+            let e = self.get(0);
+            ((e >> 64) as u32, (e >> 32) as u32)
+        })
+    }
+
+    /// Removes every entry.
+    pub(crate) fn clear(&mut self) {
+        for i in 0..self.len {
+            let v = holder(self.get(i));
+            self.at[v as usize] = ABSENT;
+        }
+        self.len = 0;
     }
 }
 
@@ -133,22 +184,42 @@ impl CollapseQueue for LazyHeap {
 mod tests {
     use super::*;
 
+    /// Random updates and removals against a sorted reference.
     #[test]
-    fn pops_cheapest_first_with_ties_by_edge_and_skips_stale_edges() {
-        let mut version = vec![0u32; 3000];
-        let mut heap = LazyHeap::default();
-        for i in 0..2000u32 {
-            // Costs repeat (ties) and arrive out of order.
-            heap.set(i, i + 1000, ((i * 7919) % 97) as f32, 0);
+    fn keeps_the_cheapest_edge_on_top_through_updates_and_removals() {
+        let n = 3000u32;
+        let mut heap = VertexHeap::new(n as usize);
+        let mut reference: Vec<Option<(u32, u32, u32)>> = vec![None; n as usize];
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        for step in 0..40_000 {
+            let v = next() % n;
+            let edge = if next() % 4 == 0 {
+                None
+            } else {
+                // Costs repeat (ties), and edges are shared between vertices.
+                let u = next() % n;
+                Some((next() % 97, v.min(u), v.max(u)))
+            };
+            heap.set(v, edge);
+            reference[v as usize] = edge;
+            if step % 97 == 0 {
+                let best = reference
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(v, e)| e.map(|(c, a, b)| (c, a, b, v as u32)))
+                    .min();
+                assert_eq!(heap.peek(), best.map(|(_, a, b, _)| (a, b)));
+            }
         }
-        // Vertex 5 changes: its edge (5, 1005) is stale now.
-        version[5] = 1;
-        let popped: Vec<(u32, u32)> = std::iter::from_fn(|| heap.pop(&version)).collect();
-        assert_eq!(popped.len(), 1999);
-        assert!(!popped.contains(&(5, 1005)));
-        let cost = |&(i, _): &(u32, u32)| (i * 7919) % 97;
-        assert!(popped
-            .windows(2)
-            .all(|w| (cost(&w[0]), w[0]) < (cost(&w[1]), w[1])));
+        heap.clear();
+        assert_eq!(heap.peek(), None);
+        heap.set(7, Some((3, 1, 7)));
+        assert_eq!(heap.peek(), Some((1, 7)));
     }
 }
