@@ -10,6 +10,7 @@
 
 use curvlod_mesh::{Attributes, Mesh, Vec3};
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::attributes::{assemble, Layout};
 use crate::kinds::{EdgeKind, VertexKind, CAN_COLLAPSE, REQUIRED_EDGE};
@@ -330,29 +331,35 @@ impl<'m> Engine<'m> {
         (count, out)
     }
 
+    /// Every vertex's quadric (in parallel, see [`Engine::vertex_quadric`]).
     fn init_quadrics(&mut self, boundary_weight: f64) {
-        for f in 0..self.tris.len() {
-            let t = self.tris[f];
-            if t[0] == DEAD {
-                continue;
-            }
-            let [a, b, c] = t.map(|v| self.pos[v as usize]);
+        self.quadric = (0..self.pos.len() as u32)
+            .into_par_iter()
+            .map(|v| self.vertex_quadric(v, boundary_weight))
+            .collect();
+    }
+
+    /// Vertex `v`'s initial quadric: the planes of its triangles, area-weighted, and the
+    /// perpendicular planes of its boundary edges. The sum runs over the triangles in order and,
+    /// within one, over its plane then its edges, whatever the thread count.
+    fn vertex_quadric(&self, v: u32, boundary_weight: f64) -> Quadric {
+        let mut sum = Quadric::default();
+        for &f in self.faces(v) {
+            let t = self.tris[f as usize];
+            let [a, b, c] = t.map(|x| self.pos[x as usize]);
             let n = cross(a, b, c);
             let len = n.length();
             if len <= 0.0 {
                 continue;
             }
             let unit = n / len;
-            let q = Quadric::from_plane(unit, -unit.dot(a), 0.5 * len);
-            for &v in &t {
-                self.quadric[v as usize].add(&q);
-            }
+            sum.add(&Quadric::from_plane(unit, -unit.dot(a), 0.5 * len));
             if boundary_weight <= 0.0 {
                 continue;
             }
             for k in 0..3 {
                 let (u, w) = (t[k], t[(k + 1) % 3]);
-                if self.edge_faces(u, w).0 != 1 {
+                if (u != v && w != v) || self.edge_faces(u, w).0 != 1 {
                     continue;
                 }
                 let (pu, pw) = (self.pos[u as usize], self.pos[w as usize]);
@@ -361,26 +368,32 @@ impl<'m> Engine<'m> {
                 if m == DVec3::ZERO {
                     continue;
                 }
-                let q = Quadric::from_plane(m, -m.dot(pu), boundary_weight * edge.length_squared());
-                self.quadric[u as usize].add(&q);
-                self.quadric[w as usize].add(&q);
+                sum.add(&Quadric::from_plane(
+                    m,
+                    -m.dot(pu),
+                    boundary_weight * edge.length_squared(),
+                ));
             }
         }
+        sum
     }
 
     fn classify_all(&mut self, o: &SimplifyOptions) {
-        let mut around: Vec<(u32, u32, bool)> = Vec::new();
-        let mut parent: Vec<u32> = Vec::new();
-        let mut classes: Vec<(u32, u32)> = Vec::new();
-        for v in 0..self.pos.len() as u32 {
-            let k = self.classify(v, &mut around, &mut parent, &mut classes);
-            // Complex vertices on a boundary need no lock: they never move anyway.
-            self.kind[v as usize] = if o.lock_border && k == VertexKind::Border {
-                VertexKind::Locked
-            } else {
-                k
-            };
-        }
+        self.kind = (0..self.pos.len() as u32)
+            .into_par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new(), Vec::new()),
+                |(around, parent, classes), v| {
+                    let k = self.classify(v, around, parent, classes);
+                    // Complex vertices on a boundary need no lock: they never move anyway.
+                    if o.lock_border && k == VertexKind::Border {
+                        VertexKind::Locked
+                    } else {
+                        k
+                    }
+                },
+            )
+            .collect();
         for &v in &o.locked_vertices {
             self.kind[v as usize] = VertexKind::Locked;
         }
@@ -852,6 +865,7 @@ impl<'m> Engine<'m> {
             s.around.push((t[(sk + 2) % 3], f));
         }
         s.around.sort_unstable();
+        let mut best_k: Option<(u32, u32, u32)> = None;
         let mut i = 0;
         while i < s.around.len() {
             let x = s.around[i].0;
@@ -874,9 +888,14 @@ impl<'m> Engine<'m> {
                 };
                 self.edge_key[f as usize][e] = key;
             }
+            let edge = (key, k.min(x), k.max(x));
+            if key != NO_EDGE && best_k.is_none_or(|b| edge < b) {
+                best_k = Some(edge);
+            }
             // A neighbour's other edges kept their keys: unless its cheapest edge was one that
             // changed (to r or k), the new cheapest is the old one or the new edge to k.
-            let best = match self.queue.edge_of(x) {
+            let old = self.queue.edge_of(x);
+            let best = match old {
                 Some(old) if ![r, k].contains(&old.1) && ![r, k].contains(&old.2) => {
                     let new = (key, k.min(x), k.max(x));
                     Some(if key != NO_EDGE && new < old {
@@ -887,21 +906,16 @@ impl<'m> Engine<'m> {
                 }
                 _ => self.cheapest_edge(x),
             };
-            if best != self.queue.edge_of(x) {
+            if best != old {
                 self.queue.set(x, best);
             }
             i = j;
         }
-        self.queue.set(k, self.cheapest_edge(k));
+        self.queue.set(k, best_k);
     }
 
-    /// The queue key of edge `(a, b)`: its best collapse's cost, or [`NO_EDGE`].
-    fn cost(&mut self, a: u32, b: u32) -> u32 {
-        let (count, ef) = self.edge_faces(a, b);
-        self.cost_on(a, b, count, ef)
-    }
-
-    /// [`Engine::cost`], given [`Engine::edge_faces`]`(a, b)`.
+    /// The queue key of edge `(a, b)`, given [`Engine::edge_faces`]`(a, b)`: its best
+    /// collapse's cost, or [`NO_EDGE`].
     fn cost_on(&mut self, a: u32, b: u32, count: usize, ef: [u32; 2]) -> u32 {
         let (lo, hi) = (a.min(b), a.max(b));
         let mut buf = std::mem::take(&mut self.attr_buf);
@@ -962,29 +976,50 @@ impl<'m> Engine<'m> {
         self.frefs = frefs;
     }
 
+    /// Costs every edge and queues every vertex, in parallel (each edge is evaluated on its own,
+    /// so the result does not depend on the thread count).
     fn fill_queue(&mut self) {
         self.queue.clear();
-        let mut nbr = std::mem::take(&mut self.scratch.nbr_k);
-        for v in 0..self.pos.len() as u32 {
-            if self.dead[v as usize] {
-                continue;
-            }
-            nbr.clear();
-            for &f in self.faces(v) {
-                nbr.extend(self.tris[f as usize].iter().filter(|&&x| x > v));
-            }
-            nbr.sort_unstable();
-            nbr.dedup();
-            for &x in &nbr {
-                let key = self.cost(v, x);
-                self.set_edge_key(v, x, key);
-            }
+        /// Vertices per parallel task.
+        const CHUNK: usize = 2048;
+        let n = self.pos.len();
+        let keys: Vec<Vec<(u32, u32, u32)>> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut buf = vec![0.0; self.attr_buf.len()];
+                let (mut nbr, mut out) = (Vec::new(), Vec::new());
+                for v in (c * CHUNK) as u32..(n.min((c + 1) * CHUNK)) as u32 {
+                    if self.dead[v as usize] {
+                        continue;
+                    }
+                    nbr.clear();
+                    for &f in self.faces(v) {
+                        nbr.extend(self.tris[f as usize].iter().filter(|&&x| x > v));
+                    }
+                    nbr.sort_unstable();
+                    nbr.dedup();
+                    for &x in &nbr {
+                        let plan = self.evaluate(v, x, &mut buf);
+                        let key = plan.map_or(NO_EDGE, |p| cost_bits(p.priority as f32));
+                        out.push((v, x, key));
+                    }
+                }
+                out
+            })
+            .collect();
+        for &(v, x, key) in keys.iter().flatten() {
+            self.set_edge_key(v, x, key);
         }
-        self.scratch.nbr_k = nbr;
-        for v in 0..self.pos.len() as u32 {
-            if !self.dead[v as usize] {
-                self.queue.set(v, self.cheapest_edge(v));
-            }
+        let best: Vec<_> = (0..n as u32)
+            .into_par_iter()
+            .map(|v| {
+                (!self.dead[v as usize])
+                    .then(|| self.cheapest_edge(v))
+                    .flatten()
+            })
+            .collect();
+        for (v, best) in best.into_iter().enumerate() {
+            self.queue.set(v as u32, best);
         }
     }
 
