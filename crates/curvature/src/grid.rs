@@ -7,6 +7,13 @@
 //! and tests those points only. With `b` chosen from R/h the work per vertex is a fixed
 //! multiple of the ≈ π(R/h)² points in the ball, whatever R is.
 //!
+//! Vertices come in groups of neighbours (consecutive in the spatial order, within R/4 of
+//! each other per axis): the rows and chords of a group are searched once, into a superset of
+//! every member's candidates, and each vertex then tests those candidates against its own
+//! rows, chords and ball, eight at a time (AVX2 kernels where the CPU has them, the same
+//! bits as the portable ones). Which points a vertex takes is exactly what a query of its own
+//! takes; the grouping only saves the row look-ups and binary searches.
+//!
 //! Why a lattice: every coordinate relative to the (snapped) vertex is then a small integer,
 //! so the sums Σq and Σqqᵀ are exact in f64 and therefore independent of the order the points
 //! come in. A mirror-symmetric model gives mirror-symmetric sums bit for bit, and with the
@@ -44,13 +51,54 @@ pub(crate) struct BallGrid {
     radius_cells: f64,
 }
 
-/// Per-thread buffers of one query, reused across vertices.
+/// Per-thread buffers, reused across groups and vertices.
 #[derive(Default)]
 pub(crate) struct Scratch {
-    x: Vec<f32>,
-    y: Vec<f32>,
-    z: Vec<f32>,
+    /// The candidate points of the current group, row segments one after another, each
+    /// padded with [`SENTINEL`]s to a multiple of [`LANES`].
+    cx: Vec<i32>,
+    cy: Vec<i32>,
+    cz: Vec<i32>,
+    segments: Vec<Segment>,
+    /// One vertex's chords through the segments its ball reaches.
+    chords: Vec<Chord>,
 }
+
+/// The candidates of one row: `Scratch::cx[start..end]`, sorted by x.
+struct Segment {
+    /// Row index along z.
+    bz: i64,
+    /// Row index along y.
+    by: i64,
+    start: usize,
+    end: usize,
+}
+
+/// One vertex's part of a segment: the blocks of candidates `start..end` (multiples of
+/// [`LANES`]) that meet the chord `x_lo..=x_hi` of its ball through that row.
+#[derive(Clone, Copy, Debug)]
+struct Chord {
+    start: usize,
+    end: usize,
+    x_lo: i32,
+    x_hi: i32,
+}
+
+/// Points per block of the query kernels: the candidates of a row are padded to whole blocks.
+const LANES: usize = 8;
+
+/// A padding coordinate: farther from every vertex than any ball reaches, and greater than
+/// every chord's end, so that a row stays sorted and the padding is never inside.
+const SENTINEL: i32 = i32::MAX;
+
+/// Vertices consecutive in the spatial order whose snapped positions span at most this many
+/// ball radii per axis share one gather of candidate points (the rows and chords their balls
+/// reach together). Each vertex then masks the candidates with its own ball: only the speed
+/// depends on the grouping.
+const GROUP_EXTENT: f64 = 0.25;
+
+/// Most vertices in a group.
+const GROUP_MAX: usize = 64;
 
 /// The measure at one vertex before weighting.
 #[derive(Clone, Copy, Debug)]
@@ -146,87 +194,232 @@ impl BallGrid {
         1.0 / (1u64 << self.q_bits) as f64
     }
 
-    /// The measure at the snapped vertex `v`; `model_vertex` is the vertex in lattice steps
-    /// from the normalized model's origin (for the normal-equation form).
-    pub fn sample(
+    /// The measure at each snapped vertex of `vertices` (in the spatial order), pushed to
+    /// `out`; `models[i]` is vertex i in lattice steps from the normalized model's origin (for
+    /// the normal-equation form).
+    pub fn sample_block(
         &self,
-        v: [i32; 3],
-        model_vertex: DVec3,
+        vertices: &[[i32; 3]],
+        models: &[DVec3],
         fit: PlaneFit,
         s: &mut Scratch,
-    ) -> Sample {
+        out: &mut Vec<Sample>,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
-            return unsafe { self.sample_avx2(v, model_vertex, fit, s) };
+            return unsafe { self.sample_block_avx2(vertices, models, fit, s, out) };
         }
-        self.sample_any(v, model_vertex, fit, s)
+        self.sample_block_any::<false>(vertices, models, fit, s, out)
     }
 
-    /// [`BallGrid::sample`] compiled for AVX2: the lane loops become 256-bit operations. The
-    /// result is the same bit for bit (no fused multiply-add, and the sums are exact).
+    /// [`BallGrid::sample_block`] with the AVX2 kernels of [`simd`]. The result is the same
+    /// bit for bit as the portable kernels' (no fused multiply-add, and the sums are exact).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn sample_avx2(
+    unsafe fn sample_block_avx2(
         &self,
-        v: [i32; 3],
-        model_vertex: DVec3,
+        vertices: &[[i32; 3]],
+        models: &[DVec3],
         fit: PlaneFit,
         s: &mut Scratch,
-    ) -> Sample {
-        self.sample_any(v, model_vertex, fit, s)
+        out: &mut Vec<Sample>,
+    ) {
+        self.sample_block_any::<true>(vertices, models, fit, s, out)
     }
 
+    /// Groups consecutive vertices (see [`GROUP_EXTENT`]), gathers each group's candidates
+    /// once and measures its vertices. `AVX2` selects the kernels: true only when called from
+    /// [`BallGrid::sample_block_avx2`].
     #[inline(always)]
-    fn sample_any(
+    fn sample_block_any<const AVX2: bool>(
+        &self,
+        vertices: &[[i32; 3]],
+        models: &[DVec3],
+        fit: PlaneFit,
+        s: &mut Scratch,
+        out: &mut Vec<Sample>,
+    ) {
+        let limit = self.radius * GROUP_EXTENT;
+        let mut i = 0;
+        while i < vertices.len() {
+            let (mut lo, mut hi) = (vertices[i], vertices[i]);
+            let mut j = i + 1;
+            while j < vertices.len() && j - i < GROUP_MAX {
+                let v = vertices[j];
+                let nlo = [lo[0].min(v[0]), lo[1].min(v[1]), lo[2].min(v[2])];
+                let nhi = [hi[0].max(v[0]), hi[1].max(v[1]), hi[2].max(v[2])];
+                if (0..3).any(|a| (nhi[a] as f64 - nlo[a] as f64) > limit) {
+                    break;
+                }
+                (lo, hi) = (nlo, nhi);
+                j += 1;
+            }
+            self.gather_group(lo, hi, s);
+            for k in i..j {
+                out.push(self.sample_one::<AVX2>(vertices[k], models[k], fit, s));
+            }
+            i = j;
+        }
+    }
+
+    /// The row of a lattice coordinate along y or z, clamped to the grid.
+    #[inline(always)]
+    fn row(&self, x: f64) -> i64 {
+        ((x.floor() as i64) >> self.shift).clamp(0, self.rows as i64 - 1)
+    }
+
+    /// Distance from the lattice interval `[a, b]` to that of row `row` along one axis
+    /// (exact: integers below 2^53).
+    #[inline(always)]
+    fn gap(&self, a: i32, b: i32, row: i64) -> f64 {
+        let lo = (row << self.shift) as f64;
+        let hi = ((row + 1) << self.shift) as f64;
+        (lo - b as f64).max(a as f64 - hi).max(0.0)
+    }
+
+    /// Collects into `s` the candidate points of every vertex in the box `[lo, hi]`: the
+    /// points of the rows and x chords that a ball around any point of the box reaches.
+    ///
+    /// A vertex's own query ([`BallGrid::chords`]) takes the rows whose row span contains the
+    /// vertex and whose gap leaves `rest = r² − gz² − gy² ≥ 0`, and in each the points with
+    /// `floor(vx − √rest) ≤ x ≤ ceil(vx + √rest)`. Gaps from the box are at most the gaps from
+    /// any vertex in it, and every rounded operation here is monotone, so the box's rows and
+    /// chords contain each vertex's: the group's candidates are a superset.
+    fn gather_group(&self, lo: [i32; 3], hi: [i32; 3], s: &mut Scratch) {
+        let r = self.radius;
+        let (z0, z1) = (self.row(lo[2] as f64 - r), self.row(hi[2] as f64 + r));
+        let (y0, y1) = (self.row(lo[1] as f64 - r), self.row(hi[1] as f64 + r));
+        s.cx.clear();
+        s.cy.clear();
+        s.cz.clear();
+        s.segments.clear();
+        let nr = self.rows as i64;
+        for bz in z0..=z1 {
+            let gz = self.gap(lo[2], hi[2], bz);
+            for by in y0..=y1 {
+                let gy = self.gap(lo[1], hi[1], by);
+                let rest = r * r - gz * gz - gy * gy;
+                if rest < 0.0 {
+                    continue;
+                }
+                let index = (bz * nr + by) as usize;
+                let (start, end) = (self.starts[index] as usize, self.starts[index + 1] as usize);
+                if start == end {
+                    continue;
+                }
+                let half = rest.sqrt();
+                let xs = &self.xs[start..end];
+                let (x_lo, x_hi) = ((lo[0] as f64 - half).floor(), (hi[0] as f64 + half).ceil());
+                let a = start + xs.partition_point(|&x| (x as f64) < x_lo);
+                let b = start + xs.partition_point(|&x| (x as f64) <= x_hi);
+                if a == b {
+                    continue;
+                }
+                let begin = s.cx.len();
+                s.cx.extend_from_slice(&self.xs[a..b]);
+                s.cy.extend_from_slice(&self.ys[a..b]);
+                s.cz.extend_from_slice(&self.zs[a..b]);
+                let padded = begin + (b - a).div_ceil(LANES) * LANES;
+                s.cx.resize(padded, SENTINEL);
+                s.cy.resize(padded, SENTINEL);
+                s.cz.resize(padded, SENTINEL);
+                s.segments.push(Segment {
+                    bz,
+                    by,
+                    start: begin,
+                    end: padded,
+                });
+            }
+        }
+    }
+
+    /// Fills `s.chords` with the chords of the ball around `v` through the group's segments.
+    ///
+    /// A point is inside the ball when it is what the per-vertex query always took: in a row
+    /// whose span contains `v` and whose gap leaves `rest ≥ 0`, within that row's chord, and
+    /// `dx² + dy² + dz² ≤ r²` in f32 (coordinates relative to `v` are exact in f32). The
+    /// kernels test the last two per point.
+    #[inline(always)]
+    fn chords(&self, v: [i32; 3], s: &mut Scratch) {
+        let r = self.radius;
+        let (vx, vy, vz) = (v[0], v[1], v[2]);
+        let (z0, z1) = (self.row(vz as f64 - r), self.row(vz as f64 + r));
+        let (y0, y1) = (self.row(vy as f64 - r), self.row(vy as f64 + r));
+        s.chords.clear();
+        for seg in &s.segments {
+            if seg.bz < z0 || seg.bz > z1 || seg.by < y0 || seg.by > y1 {
+                continue;
+            }
+            let gz = self.gap(vz, vz, seg.bz);
+            let gy = self.gap(vy, vy, seg.by);
+            let rest = r * r - gz * gz - gy * gy;
+            if rest < 0.0 {
+                continue;
+            }
+            // The chord of the ball along x at this row's closest y and z; the casts saturate,
+            // which keeps `x_lo <= x` and `x <= x_hi` as they are for every i32 x.
+            let half = rest.sqrt();
+            let x_lo = (vx as f64 - half).floor() as i32;
+            let x_hi = (vx as f64 + half).ceil() as i32;
+            // The segment is sorted by x (padding last): the blocks meeting the chord are a run.
+            let mut start = seg.start;
+            while start < seg.end && s.cx[start + LANES - 1] < x_lo {
+                start += LANES;
+            }
+            let mut end = start;
+            while end < seg.end && s.cx[end] <= x_hi {
+                end += LANES;
+            }
+            if start < end {
+                s.chords.push(Chord {
+                    start,
+                    end,
+                    x_lo,
+                    x_hi,
+                });
+            }
+        }
+    }
+
+    /// The measure at the snapped vertex `v` from the candidates of its group in `s`.
+    #[inline(always)]
+    fn sample_one<const AVX2: bool>(
         &self,
         v: [i32; 3],
         model_vertex: DVec3,
         fit: PlaneFit,
         s: &mut Scratch,
     ) -> Sample {
-        let n = self.gather(v, s);
-        let count = n as u32;
-        let mut m = Moments {
-            n: n as f64,
-            ..Moments::default()
+        self.chords(v, s);
+        let r2 = (self.radius * self.radius) as f32;
+        let points = Candidates {
+            x: &s.cx,
+            y: &s.cy,
+            z: &s.cz,
         };
-        // Four lanes: the sums are exact, so splitting them changes nothing but the speed.
-        let mut acc = [[0.0f64; 4]; 9];
-        let (xs, ys, zs) = (&s.x[..n], &s.y[..n], &s.z[..n]);
-        let chunks = n / 4;
-        for c in 0..chunks {
-            // One lane per index: the nine accumulators are indexed together.
-            #[allow(clippy::needless_range_loop)]
-            for l in 0..4 {
-                let i = 4 * c + l;
-                let (x, y, z) = (xs[i] as f64, ys[i] as f64, zs[i] as f64);
-                acc[0][l] += x;
-                acc[1][l] += y;
-                acc[2][l] += z;
-                acc[3][l] += x * x;
-                acc[4][l] += x * y;
-                acc[5][l] += x * z;
-                acc[6][l] += y * y;
-                acc[7][l] += y * z;
-                acc[8][l] += z * z;
-            }
-        }
-        for i in 4 * chunks..n {
-            let (x, y, z) = (xs[i] as f64, ys[i] as f64, zs[i] as f64);
-            for (a, v) in acc
-                .iter_mut()
-                .zip([x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+        let (count, sums) = if AVX2 {
+            #[cfg(target_arch = "x86_64")]
             {
-                a[0] += v;
+                // SAFETY: AVX2 is true only under `sample_block_avx2`, whose caller checked
+                // that the CPU supports AVX2.
+                unsafe { simd::moments(&points, &s.chords, v, r2) }
             }
-        }
-        let total = |a: &[f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
-        m.s1 = DVec3::new(total(&acc[0]), total(&acc[1]), total(&acc[2]));
-        for k in 0..6 {
-            m.s2[k] = total(&acc[3 + k]);
-        }
-        let plane = if n >= 3 {
+            #[cfg(not(target_arch = "x86_64"))]
+            unreachable!("AVX2 kernels exist on x86_64 only")
+        } else {
+            portable::moments(&points, &s.chords, v, r2)
+        };
+        let n = count as f64;
+        let m = Moments {
+            n,
+            s1: DVec3::new(sums[0], sums[1], sums[2]),
+            s2: [sums[3], sums[4], sums[5], sums[6], sums[7], sums[8]],
+        };
+        let plane = if count >= 3 {
             fit_plane(&m, fit, model_vertex)
         } else {
             None
@@ -239,104 +432,325 @@ impl BallGrid {
                 count_ratio: f64::NAN,
             };
         };
-        // Rounding |d| to a fixed grid before summing makes the sum exact; adding and removing
-        // 2^52 is the branch-free round-to-nearest for values below 2^52.
-        const ROUND: f64 = (1u64 << 52) as f64;
-        let (nx, ny, nz, off, sc) = (p.normal.x, p.normal.y, p.normal.z, p.offset, self.abs_scale);
-        let mut lanes = [0.0f64; 4];
-        for c in 0..chunks {
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                let i = 4 * c + l;
-                let d = nx * xs[i] as f64 + ny * ys[i] as f64 + nz * zs[i] as f64 - off;
-                *lane += (d.abs() * sc + ROUND) - ROUND;
+        let plane_terms = (p.normal.to_array(), p.offset, self.abs_scale);
+        let abs_sum = if AVX2 {
+            #[cfg(target_arch = "x86_64")]
+            {
+                // SAFETY: as for the moments above.
+                unsafe { simd::abs_sum(&points, &s.chords, v, r2, plane_terms) }
             }
-        }
-        for i in 4 * chunks..n {
-            let d = nx * xs[i] as f64 + ny * ys[i] as f64 + nz * zs[i] as f64 - off;
-            lanes[0] += (d.abs() * sc + ROUND) - ROUND;
-        }
-        let abs_sum = ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) / sc;
+            #[cfg(not(target_arch = "x86_64"))]
+            unreachable!("AVX2 kernels exist on x86_64 only")
+        } else {
+            portable::abs_sum(&points, &s.chords, v, r2, plane_terms)
+        } / self.abs_scale;
         let opt_plane = std::f64::consts::PI
             * self.radius_cells
             * self.radius_cells
             * p.normal.abs().element_sum();
-        let r = n as f64 / opt_plane;
+        let r = n / opt_plane;
         Sample {
             count,
             plane: Some(p),
-            error: abs_sum / (n as f64 * self.radius),
+            error: abs_sum / (n * self.radius),
             count_ratio: r.min(1.0 / r),
         }
     }
+}
 
-    /// Copies the points within the ball around `v` into `s`, relative to `v`; returns their
-    /// number.
+/// A group's candidate points (absolute lattice coordinates).
+struct Candidates<'a> {
+    x: &'a [i32],
+    y: &'a [i32],
+    z: &'a [i32],
+}
+
+/// Rounding |d| to a fixed grid before summing makes Σ|d| exact; adding and removing 2^52 is
+/// the branch-free round-to-nearest for values below 2^52.
+const ROUND: f64 = (1u64 << 52) as f64;
+
+/// The kernels in plain Rust: one point at a time. Every sum is exact, so the order of the
+/// points does not matter and the result equals the AVX2 kernels' bit for bit.
+mod portable {
+    use super::{Candidates, Chord, ROUND};
+
+    /// The candidate `i` relative to `v`, if it is inside the ball of the chord `c`.
     #[inline(always)]
-    fn gather(&self, v: [i32; 3], s: &mut Scratch) -> usize {
-        let r = self.radius;
-        let r2 = (r * r) as f32;
-        let last = self.rows as i64 - 1;
-        let row = |x: f64| ((x.floor() as i64) >> self.shift).clamp(0, last);
-        let span = |axis: usize| (row(v[axis] as f64 - r), row(v[axis] as f64 + r));
-        let ((z0, z1), (y0, y1)) = (span(2), span(1));
-        // Distance from a coordinate to the lattice interval of row index b along one axis.
-        let gap = |c: i32, b: i64| {
-            let lo = (b << self.shift) as f64;
-            let hi = ((b + 1) << self.shift) as f64;
-            let c = c as f64;
-            (lo - c).max(c - hi).max(0.0)
-        };
-        let (vx, vy, vz) = (v[0], v[1], v[2]);
-        let mut n = 0usize;
-        let nr = self.rows as i64;
-        for bz in z0..=z1 {
-            let gz = gap(vz, bz);
-            for by in y0..=y1 {
-                let gy = gap(vy, by);
-                let rest = r * r - gz * gz - gy * gy;
-                if rest < 0.0 {
-                    continue;
+    fn inside(p: &Candidates, i: usize, c: &Chord, v: [i32; 3], r2: f32) -> Option<[f64; 3]> {
+        let dx = p.x[i].wrapping_sub(v[0]) as f32;
+        let dy = p.y[i].wrapping_sub(v[1]) as f32;
+        let dz = p.z[i].wrapping_sub(v[2]) as f32;
+        let ok = dx * dx + dy * dy + dz * dz <= r2 && p.x[i] >= c.x_lo && p.x[i] <= c.x_hi;
+        ok.then_some([dx as f64, dy as f64, dz as f64])
+    }
+
+    /// Points inside and their Σx, Σy, Σz, Σxx, Σxy, Σxz, Σyy, Σyz, Σzz relative to `v`.
+    pub(super) fn moments(
+        p: &Candidates,
+        chords: &[Chord],
+        v: [i32; 3],
+        r2: f32,
+    ) -> (u32, [f64; 9]) {
+        let mut n = 0u32;
+        let mut s = [0.0f64; 9];
+        for c in chords {
+            for i in c.start..c.end {
+                if let Some([x, y, z]) = inside(p, i, c, v, r2) {
+                    n += 1;
+                    for (a, t) in
+                        s.iter_mut()
+                            .zip([x, y, z, x * x, x * y, x * z, y * y, y * z, z * z])
+                    {
+                        *a += t;
+                    }
                 }
-                let index = (bz * nr + by) as usize;
-                let (start, end) = (self.starts[index] as usize, self.starts[index + 1] as usize);
-                if start == end {
-                    continue;
-                }
-                // The chord of the ball along x at this row's closest y and z.
-                let half = rest.sqrt();
-                let xs = &self.xs[start..end];
-                let (x_lo, x_hi) = ((vx as f64 - half).floor(), (vx as f64 + half).ceil());
-                let lo = start + xs.partition_point(|&x| (x as f64) < x_lo);
-                let hi = start + xs.partition_point(|&x| (x as f64) <= x_hi);
-                if lo == hi {
-                    continue;
-                }
-                if s.x.len() < n + (hi - lo) {
-                    let len = (n + hi - lo).next_power_of_two();
-                    s.x.resize(len, 0.0);
-                    s.y.resize(len, 0.0);
-                    s.z.resize(len, 0.0);
-                }
-                let (xs, ys, zs) = (&self.xs[lo..hi], &self.ys[lo..hi], &self.zs[lo..hi]);
-                let (bx, by_, bz_) = (
-                    &mut s.x[n..n + hi - lo],
-                    &mut s.y[n..n + hi - lo],
-                    &mut s.z[n..n + hi - lo],
-                );
-                let mut k = 0usize;
-                for i in 0..hi - lo {
-                    let dx = (xs[i] - vx) as f32;
-                    let dy = (ys[i] - vy) as f32;
-                    let dz = (zs[i] - vz) as f32;
-                    bx[k] = dx;
-                    by_[k] = dy;
-                    bz_[k] = dz;
-                    k += (dx * dx + dy * dy + dz * dz <= r2) as usize;
-                }
-                n += k;
             }
         }
-        n
+        (n, s)
+    }
+
+    /// Σ round(|n·q − offset| · scale) over the points q inside (relative to `v`).
+    pub(super) fn abs_sum(
+        p: &Candidates,
+        chords: &[Chord],
+        v: [i32; 3],
+        r2: f32,
+        (n, offset, scale): ([f64; 3], f64, f64),
+    ) -> f64 {
+        let mut sum = 0.0f64;
+        for c in chords {
+            for i in c.start..c.end {
+                if let Some([x, y, z]) = inside(p, i, c, v, r2) {
+                    let d = n[0] * x + n[1] * y + n[2] * z - offset;
+                    sum += (d.abs() * scale + ROUND) - ROUND;
+                }
+            }
+        }
+        sum
+    }
+}
+
+/// The kernels with AVX2: eight candidates per step, the f32 ball test in one register and
+/// the f64 sums in two. No fused multiply-add, so every product and sum rounds as in
+/// [`portable`]; the sums are exact, so their lane split does not matter.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use std::arch::x86_64::*;
+
+    use super::{Candidates, Chord, LANES, ROUND};
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn load(s: &[i32], i: usize) -> __m256i {
+        let s: &[i32; LANES] = s[i..i + LANES].try_into().expect("whole blocks");
+        _mm256_setr_epi32(s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7])
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn sum_pd(v: __m256d) -> f64 {
+        let s = _mm_add_pd(_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
+        _mm_cvtsd_f64(s) + _mm_cvtsd_f64(_mm_unpackhi_pd(s, s))
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn sum_epi32(v: __m256i) -> i32 {
+        let s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
+        let s = _mm_add_epi32(s, _mm_shuffle_epi32::<0b01_00_11_10>(s));
+        let s = _mm_add_epi32(s, _mm_shuffle_epi32::<0b10_11_00_01>(s));
+        _mm_cvtsi128_si32(s)
+    }
+
+    /// The vertex, the squared radius and one chord's ends, broadcast.
+    struct Ball {
+        v: [__m256i; 3],
+        r2: __m256,
+    }
+
+    /// The inside mask (all ones per lane) of block `i` and its coordinates relative to the
+    /// vertex, zero outside.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn block(
+        p: &Candidates,
+        i: usize,
+        b: &Ball,
+        lo: __m256i,
+        hi: __m256i,
+    ) -> (__m256i, [__m256i; 3]) {
+        let px = load(p.x, i);
+        let dx = _mm256_sub_epi32(px, b.v[0]);
+        let dy = _mm256_sub_epi32(load(p.y, i), b.v[1]);
+        let dz = _mm256_sub_epi32(load(p.z, i), b.v[2]);
+        let (fx, fy, fz) = (
+            _mm256_cvtepi32_ps(dx),
+            _mm256_cvtepi32_ps(dy),
+            _mm256_cvtepi32_ps(dz),
+        );
+        let d2 = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(fx, fx), _mm256_mul_ps(fy, fy)),
+            _mm256_mul_ps(fz, fz),
+        );
+        let near = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, b.r2));
+        // lo <= x <= hi, as not(lo > x) and not(x > hi).
+        let inside = _mm256_andnot_si256(
+            _mm256_cmpgt_epi32(lo, px),
+            _mm256_andnot_si256(_mm256_cmpgt_epi32(px, hi), near),
+        );
+        (
+            inside,
+            [
+                _mm256_and_si256(dx, inside),
+                _mm256_and_si256(dy, inside),
+                _mm256_and_si256(dz, inside),
+            ],
+        )
+    }
+
+    /// Lanes 0–3 (`HIGH` false) or 4–7 of eight i32 as f64.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn half<const HIGH: bool>(v: __m256i) -> __m256d {
+        if HIGH {
+            _mm256_cvtepi32_pd(_mm256_extracti128_si256::<1>(v))
+        } else {
+            _mm256_cvtepi32_pd(_mm256_castsi256_si128(v))
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn ball(v: [i32; 3], r2: f32) -> Ball {
+        Ball {
+            v: v.map(|c| _mm256_set1_epi32(c)),
+            r2: _mm256_set1_ps(r2),
+        }
+    }
+
+    /// [`super::portable::moments`], eight candidates at a time.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) fn moments(
+        p: &Candidates,
+        chords: &[Chord],
+        v: [i32; 3],
+        r2: f32,
+    ) -> (u32, [f64; 9]) {
+        let b = ball(v, r2);
+        let mut acc = [_mm256_setzero_pd(); 9];
+        let mut count = _mm256_setzero_si256();
+        let add = |acc: &mut [__m256d; 9], x: __m256d, y: __m256d, z: __m256d| {
+            let terms = [
+                x,
+                y,
+                z,
+                _mm256_mul_pd(x, x),
+                _mm256_mul_pd(x, y),
+                _mm256_mul_pd(x, z),
+                _mm256_mul_pd(y, y),
+                _mm256_mul_pd(y, z),
+                _mm256_mul_pd(z, z),
+            ];
+            for (a, t) in acc.iter_mut().zip(terms) {
+                *a = _mm256_add_pd(*a, t);
+            }
+        };
+        for c in chords {
+            let (lo, hi) = (_mm256_set1_epi32(c.x_lo), _mm256_set1_epi32(c.x_hi));
+            for i in (c.start..c.end).step_by(LANES) {
+                let (inside, [dx, dy, dz]) = block(p, i, &b, lo, hi);
+                count = _mm256_sub_epi32(count, inside);
+                add(
+                    &mut acc,
+                    half::<false>(dx),
+                    half::<false>(dy),
+                    half::<false>(dz),
+                );
+                add(
+                    &mut acc,
+                    half::<true>(dx),
+                    half::<true>(dy),
+                    half::<true>(dz),
+                );
+            }
+        }
+        (sum_epi32(count) as u32, acc.map(|a| sum_pd(a)))
+    }
+
+    /// [`super::portable::abs_sum`], eight candidates at a time.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub(super) fn abs_sum(
+        p: &Candidates,
+        chords: &[Chord],
+        v: [i32; 3],
+        r2: f32,
+        (n, offset, scale): ([f64; 3], f64, f64),
+    ) -> f64 {
+        let b = ball(v, r2);
+        let [nx, ny, nz] = n.map(|c| _mm256_set1_pd(c));
+        let (off, sc, round) = (
+            _mm256_set1_pd(offset),
+            _mm256_set1_pd(scale),
+            _mm256_set1_pd(ROUND),
+        );
+        let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+        let mut sum = _mm256_setzero_pd();
+        let term = |x: __m256d, y: __m256d, z: __m256d, inside: __m256d| {
+            let d = _mm256_sub_pd(
+                _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(nx, x), _mm256_mul_pd(ny, y)),
+                    _mm256_mul_pd(nz, z),
+                ),
+                off,
+            );
+            let t = _mm256_sub_pd(
+                _mm256_add_pd(_mm256_mul_pd(_mm256_and_pd(d, abs), sc), round),
+                round,
+            );
+            _mm256_and_pd(t, inside)
+        };
+        for c in chords {
+            let (lo, hi) = (_mm256_set1_epi32(c.x_lo), _mm256_set1_epi32(c.x_hi));
+            for i in (c.start..c.end).step_by(LANES) {
+                let (inside, [dx, dy, dz]) = block(p, i, &b, lo, hi);
+                let in_lo =
+                    _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(inside)));
+                let in_hi = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(
+                    _mm256_extracti128_si256::<1>(inside),
+                ));
+                sum = _mm256_add_pd(
+                    sum,
+                    term(
+                        half::<false>(dx),
+                        half::<false>(dy),
+                        half::<false>(dz),
+                        in_lo,
+                    ),
+                );
+                sum = _mm256_add_pd(
+                    sum,
+                    term(half::<true>(dx), half::<true>(dy), half::<true>(dz), in_hi),
+                );
+            }
+        }
+        sum_pd(sum)
+    }
+}
+
+impl BallGrid {
+    /// The portable kernels' sample, for comparing with the AVX2 ones in tests.
+    #[cfg(test)]
+    fn sample_block_portable(
+        &self,
+        vertices: &[[i32; 3]],
+        models: &[DVec3],
+        fit: PlaneFit,
+        s: &mut Scratch,
+        out: &mut Vec<Sample>,
+    ) {
+        self.sample_block_any::<false>(vertices, models, fit, s, out)
     }
 }
 
@@ -346,4 +760,108 @@ fn lattice(u: DVec3, step: f64) -> [i32; 3] {
         (u.y * step).round() as i32,
         (u.z * step).round() as i32,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two wavy sheets at depth 7, one surface point per marked cell.
+    fn level() -> Level {
+        let mut cells = Vec::new();
+        let mut points = Vec::new();
+        for base in [40.0, 70.0] {
+            for i in 0..128u32 {
+                for j in 0..128u32 {
+                    let (x, y) = (i as f64 + 0.37, j as f64 + 0.61);
+                    let z: f64 = base + 8.0 * (x / 10.0).sin() * (y / 13.0).cos();
+                    cells.push([i, j, z.floor() as u32]);
+                    points.push(DVec3::new(x, y, z));
+                }
+            }
+        }
+        Level {
+            depth: 7,
+            cells,
+            points,
+        }
+    }
+
+    /// The points the per-vertex query takes, by brute force over every row.
+    fn reference_count(g: &BallGrid, v: [i32; 3]) -> u32 {
+        let r = g.radius;
+        let r2 = (r * r) as f32;
+        let (z0, z1) = (g.row(v[2] as f64 - r), g.row(v[2] as f64 + r));
+        let (y0, y1) = (g.row(v[1] as f64 - r), g.row(v[1] as f64 + r));
+        let mut n = 0;
+        for bz in z0..=z1 {
+            for by in y0..=y1 {
+                let (gz, gy) = (g.gap(v[2], v[2], bz), g.gap(v[1], v[1], by));
+                let rest = r * r - gz * gz - gy * gy;
+                if rest < 0.0 {
+                    continue;
+                }
+                let half = rest.sqrt();
+                let (lo, hi) = ((v[0] as f64 - half).floor(), (v[0] as f64 + half).ceil());
+                let index = (bz * g.rows as i64 + by) as usize;
+                for i in g.starts[index] as usize..g.starts[index + 1] as usize {
+                    let (dx, dy, dz) = (
+                        (g.xs[i] - v[0]) as f32,
+                        (g.ys[i] - v[1]) as f32,
+                        (g.zs[i] - v[2]) as f32,
+                    );
+                    let x = g.xs[i] as f64;
+                    n += (x >= lo && x <= hi && dx * dx + dy * dy + dz * dz <= r2) as u32;
+                }
+            }
+        }
+        n
+    }
+
+    #[test]
+    fn grouped_queries_take_the_per_vertex_points_and_both_kernels_agree_bit_for_bit() {
+        let level = level();
+        for radius_cells in [3.0, 10.3, 12.8] {
+            let grid = BallGrid::new(&level, radius_cells);
+            // Vertices near and between the sheets, in runs of close neighbours.
+            let mut vertices = Vec::new();
+            for i in 0..40 {
+                for k in 0..6 {
+                    let x = 5.0 + 3.0 * i as f64 + 0.7 * k as f64;
+                    let y = 20.0 + 2.1 * i as f64 % 90.0 + 0.3 * k as f64;
+                    let base = if i % 2 == 0 { 40.0 } else { 70.0 };
+                    let z = base
+                        + 8.0 * (x / 10.0).sin() * (y / 13.0).cos()
+                        + (0.45 * (i + k) as f64) % 3.0
+                        - 1.5;
+                    vertices.push(grid.snap(DVec3::new(x, y, z)));
+                }
+            }
+            let models = vec![DVec3::ZERO; vertices.len()];
+            let mut a = Vec::new();
+            grid.sample_block_portable(
+                &vertices,
+                &models,
+                PlaneFit::Centroid,
+                &mut Scratch::default(),
+                &mut a,
+            );
+            let mut b = Vec::new();
+            grid.sample_block(
+                &vertices,
+                &models,
+                PlaneFit::Centroid,
+                &mut Scratch::default(),
+                &mut b,
+            );
+            for ((v, a), b) in vertices.iter().zip(&a).zip(&b) {
+                assert_eq!(a.count, reference_count(&grid, *v), "at {v:?}");
+                assert_eq!(a.count, b.count);
+                assert_eq!(a.plane, b.plane);
+                assert_eq!(a.error.to_bits(), b.error.to_bits());
+                assert_eq!(a.count_ratio.to_bits(), b.count_ratio.to_bits());
+            }
+            assert!(a.iter().filter(|s| s.plane.is_some()).count() > vertices.len() / 2);
+        }
+    }
 }

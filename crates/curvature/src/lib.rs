@@ -311,7 +311,13 @@ pub fn control_sphere_with_progress(
             .zip(&relative)
             .map(|(&radius, &r)| {
                 let start = Instant::now();
-                let samples = run.samples(|v, _| surface.sample(positions[v], r, options.fit));
+                let samples = run.samples(|vertices, _, out| {
+                    out.extend(
+                        vertices
+                            .iter()
+                            .map(|&v| surface.sample(positions[v as usize], r, options.fit)),
+                    )
+                });
                 run.scale(
                     radius,
                     r,
@@ -353,10 +359,13 @@ pub fn control_sphere_with_progress(
             let origin = grid.snap(DVec3::splat(0.5 * down));
             let origin = DVec3::new(origin[0] as f64, origin[1] as f64, origin[2] as f64);
             let snapped = |v: usize| grid.snap(to_cells(positions[v]) * down);
-            let samples = run.samples(|v, scratch| {
-                let s = snapped(v);
-                let model = DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) - origin;
-                grid.sample(s, model, options.fit, scratch)
+            let samples = run.samples(|vertices, scratch, out| {
+                let snaps: Vec<[i32; 3]> = vertices.iter().map(|&v| snapped(v as usize)).collect();
+                let models: Vec<DVec3> = snaps
+                    .iter()
+                    .map(|s| DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64) - origin)
+                    .collect();
+                grid.sample_block(&snaps, &models, options.fit, scratch, out)
             });
             // Lattice steps back to the normalized model: one step is h·step_cells.
             let unit = h * grid.step_cells();
@@ -470,25 +479,31 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
-    /// `sample(v, scratch)` for every vertex, in parallel, in vertex order.
-    fn samples(&self, sample: impl Fn(usize, &mut Scratch) -> Sample + Sync) -> Vec<Sample> {
-        let chunks: Vec<Vec<(u32, Sample)>> = self
+    /// `sample(vertices, scratch, out)` pushes to `out` one sample per vertex of `vertices`
+    /// (a run of the spatial order); called in parallel, the samples come back in vertex
+    /// order.
+    fn samples(
+        &self,
+        sample: impl Fn(&[u32], &mut Scratch, &mut Vec<Sample>) + Sync,
+    ) -> Vec<Sample> {
+        let chunks: Vec<(&[u32], Vec<Sample>)> = self
             .order
             .par_chunks(CHUNK)
             .map(|chunk| {
                 let mut scratch = Scratch::default();
-                let out = chunk
-                    .iter()
-                    .map(|&v| (v, sample(v as usize, &mut scratch)))
-                    .collect();
+                let mut out = Vec::with_capacity(chunk.len());
+                sample(chunk, &mut scratch, &mut out);
+                assert_eq!(out.len(), chunk.len(), "one sample per vertex");
                 let done = self.done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len();
                 (self.progress)(done, self.total);
-                out
+                (chunk, out)
             })
             .collect();
         let mut samples = vec![None; self.positions.len()];
-        for (v, s) in chunks.into_iter().flatten() {
-            samples[v as usize] = Some(s);
+        for (chunk, out) in chunks {
+            for (&v, s) in chunk.iter().zip(out) {
+                samples[v as usize] = Some(s);
+            }
         }
         samples
             .into_iter()
