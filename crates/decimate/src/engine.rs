@@ -278,8 +278,8 @@ impl<'m> Engine<'m> {
             has_border: false,
             pos,
         };
-        engine.init_quadrics(o.boundary_weight as f64);
         engine.classify_all(o);
+        engine.init_quadrics(o.boundary_weight as f64);
         if use_attributes {
             engine.init_attributes(o);
         }
@@ -354,7 +354,12 @@ impl<'m> Engine<'m> {
             }
             let unit = n / len;
             sum.add(&Quadric::from_plane(unit, -unit.dot(a), 0.5 * len));
-            if boundary_weight <= 0.0 {
+            // Manifold and seam vertices have closed fans: no boundary edge to look for.
+            let interior = matches!(
+                self.kind[v as usize],
+                VertexKind::Manifold | VertexKind::Seam
+            );
+            if boundary_weight <= 0.0 || interior {
                 continue;
             }
             for k in 0..3 {
@@ -983,32 +988,46 @@ impl<'m> Engine<'m> {
         /// Vertices per parallel task.
         const CHUNK: usize = 2048;
         let n = self.pos.len();
-        let keys: Vec<Vec<(u32, u32, u32)>> = (0..n.div_ceil(CHUNK))
+        // Per task, `(triangle, edge slot, key)` for every triangle edge, each edge costed once
+        // from its smaller vertex, whose triangles give the edge's triangles without a search.
+        let keys: Vec<Vec<(u32, u8, u32)>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let mut buf = vec![0.0; self.attr_buf.len()];
-                let (mut nbr, mut out) = (Vec::new(), Vec::new());
+                let (mut around, mut out) = (Vec::new(), Vec::new());
                 for v in (c * CHUNK) as u32..(n.min((c + 1) * CHUNK)) as u32 {
                     if self.dead[v as usize] {
                         continue;
                     }
-                    nbr.clear();
+                    around.clear();
                     for &f in self.faces(v) {
-                        nbr.extend(self.tris[f as usize].iter().filter(|&&x| x > v));
+                        let t = self.tris[f as usize];
+                        let sv = slot(&t, v);
+                        around.push((t[(sv + 1) % 3], f, sv as u8));
+                        around.push((t[(sv + 2) % 3], f, ((sv + 2) % 3) as u8));
                     }
-                    nbr.sort_unstable();
-                    nbr.dedup();
-                    for &x in &nbr {
-                        let plan = self.evaluate(v, x, &mut buf);
-                        let key = plan.map_or(NO_EDGE, |p| cost_bits(p.priority as f32));
-                        out.push((v, x, key));
+                    around.sort_unstable();
+                    let mut i = 0;
+                    while i < around.len() {
+                        let x = around[i].0;
+                        let mut j = i + 1;
+                        while j < around.len() && around[j].0 == x {
+                            j += 1;
+                        }
+                        if x > v {
+                            let ef = [around[i].1, if j > i + 1 { around[i + 1].1 } else { DEAD }];
+                            let plan = self.evaluate_on(v, x, j - i, ef, &mut buf);
+                            let key = plan.map_or(NO_EDGE, |p| cost_bits(p.priority as f32));
+                            out.extend(around[i..j].iter().map(|&(_, f, e)| (f, e, key)));
+                        }
+                        i = j;
                     }
                 }
                 out
             })
             .collect();
-        for &(v, x, key) in keys.iter().flatten() {
-            self.set_edge_key(v, x, key);
+        for &(f, e, key) in keys.iter().flatten() {
+            self.edge_key[f as usize][e as usize] = key;
         }
         let best: Vec<_> = (0..n as u32)
             .into_par_iter()
