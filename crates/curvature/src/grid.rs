@@ -7,7 +7,7 @@
 //! and tests those points only. With `b` chosen from R/h the work per vertex is a fixed
 //! multiple of the ≈ π(R/h)² points in the ball, whatever R is.
 //!
-//! Vertices come in groups of neighbours (consecutive in the spatial order, within R/4 of
+//! Vertices come in groups of neighbours (consecutive in the spatial order, within 3R/4 of
 //! each other per axis): the rows and chords of a group are searched once, into a superset of
 //! every member's candidates, and each vertex then tests those candidates against its own
 //! rows, chords and ball, eight at a time (AVX2 kernels where the CPU has them, the same
@@ -60,6 +60,10 @@ pub(crate) struct Scratch {
     cy: Vec<i32>,
     cz: Vec<i32>,
     segments: Vec<Segment>,
+    /// The group's first row along z, and where the segments of each row along z from it
+    /// start (one more entry at the end).
+    z_first: i64,
+    z_segments: Vec<usize>,
     /// One vertex's chords through the segments its ball reaches.
     chords: Vec<Chord>,
 }
@@ -94,11 +98,14 @@ const SENTINEL: i32 = i32::MAX;
 /// Vertices consecutive in the spatial order whose snapped positions span at most this many
 /// ball radii per axis share one gather of candidate points (the rows and chords their balls
 /// reach together). Each vertex then masks the candidates with its own ball: only the speed
-/// depends on the grouping.
-const GROUP_EXTENT: f64 = 0.25;
+/// depends on the grouping. Wide groups cost each member little, because it skips the
+/// segments and blocks its own rows and chords miss; on the turbine blade 3/4 was faster than
+/// 1/4 and than 3/2 (user CPU 7.4–8.1 s against 8.4–8.8 s and 7.9–8.7 s for three runs of
+/// three scales, machine loaded).
+const GROUP_EXTENT: f64 = 0.75;
 
 /// Most vertices in a group.
-const GROUP_MAX: usize = 64;
+const GROUP_MAX: usize = 256;
 
 /// The measure at one vertex before weighting.
 #[derive(Clone, Copy, Debug)]
@@ -297,8 +304,11 @@ impl BallGrid {
         s.cy.clear();
         s.cz.clear();
         s.segments.clear();
+        s.z_first = z0;
+        s.z_segments.clear();
         let nr = self.rows as i64;
         for bz in z0..=z1 {
+            s.z_segments.push(s.segments.len());
             let gz = self.gap(lo[2], hi[2], bz);
             for by in y0..=y1 {
                 let gy = self.gap(lo[1], hi[1], by);
@@ -335,6 +345,7 @@ impl BallGrid {
                 });
             }
         }
+        s.z_segments.push(s.segments.len());
     }
 
     /// Fills `s.chords` with the chords of the ball around `v` through the group's segments.
@@ -350,8 +361,11 @@ impl BallGrid {
         let (z0, z1) = (self.row(vz as f64 - r), self.row(vz as f64 + r));
         let (y0, y1) = (self.row(vy as f64 - r), self.row(vy as f64 + r));
         s.chords.clear();
-        for seg in &s.segments {
-            if seg.bz < z0 || seg.bz > z1 || seg.by < y0 || seg.by > y1 {
+        // The vertex's rows along z lie within the group's: only their segments.
+        let first = s.z_segments[(z0 - s.z_first) as usize];
+        let last = s.z_segments[(z1 - s.z_first) as usize + 1];
+        for seg in &s.segments[first..last] {
+            if seg.by < y0 || seg.by > y1 {
                 continue;
             }
             let gz = self.gap(vz, vz, seg.bz);

@@ -123,10 +123,6 @@ impl Polygon {
 
     /// The part with `p[axis] >= plane` (`keep_above`) or `p[axis] <= plane`.
     fn clip(&self, axis: usize, plane: f64, keep_above: bool) -> Polygon {
-        let mut out = Polygon {
-            v: [DVec3::ZERO; 9],
-            n: 0,
-        };
         let inside = |p: &DVec3| {
             if keep_above {
                 p[axis] >= plane
@@ -134,8 +130,21 @@ impl Polygon {
                 p[axis] <= plane
             }
         };
+        // Wholly on one side: the loop below would copy every corner in order, or none.
+        let n_inside = self.v[..self.n].iter().filter(|p| inside(p)).count();
+        if n_inside == self.n {
+            return *self;
+        }
+        let mut out = Polygon {
+            v: [DVec3::ZERO; 9],
+            n: 0,
+        };
+        if n_inside == 0 {
+            return out;
+        }
         for i in 0..self.n {
-            let (a, b) = (self.v[i], self.v[(i + 1) % self.n]);
+            let next = if i + 1 == self.n { 0 } else { i + 1 };
+            let (a, b) = (self.v[i], self.v[next]);
             let (ia, ib) = (inside(&a), inside(&b));
             if ia && out.n < 9 {
                 out.v[out.n] = a;
@@ -193,7 +202,12 @@ const SLICE_LEVELS: u32 = 2;
 /// The surface pieces of `tri` in the finest cells: (Morton code, area, area-weighted centroid
 /// sum). Top-down octree descent with the separating-axis test (see the module doc) to cells
 /// `SLICE_LEVELS` above the finest, then the triangle is sliced into the finest cells.
-fn triangle_pieces(tri: &[DVec3; 3], depth: u32, out: &mut Vec<(u64, f64, DVec3)>) {
+fn triangle_pieces(
+    tri: &[DVec3; 3],
+    depth: u32,
+    stack: &mut Vec<(u32, [u32; 3])>,
+    out: &mut Vec<(u64, f64, DVec3)>,
+) {
     let n = 1u32 << depth;
     let lo = tri[0].min(tri[1]).min(tri[2]);
     let hi = tri[0].max(tri[1]).max(tri[2]);
@@ -207,7 +221,8 @@ fn triangle_pieces(tri: &[DVec3; 3], depth: u32, out: &mut Vec<(u64, f64, DVec3)
     let start = depth - (32 - differ.leading_zeros());
     let slice_level = depth.saturating_sub(SLICE_LEVELS).max(start);
     let shift = depth - start;
-    let mut stack = vec![(start, [a[0] >> shift, a[1] >> shift, a[2] >> shift])];
+    stack.clear();
+    stack.push((start, [a[0] >> shift, a[1] >> shift, a[2] >> shift]));
     let whole = Polygon::triangle(tri);
     while let Some((level, c)) = stack.pop() {
         let size = (1u32 << (depth - level)) as f64;
@@ -274,17 +289,23 @@ pub(crate) fn voxelize(
     depths: &[u32],
     placement: PointPlacement,
 ) -> Vec<Level> {
-    let mut pieces: Vec<(u64, u32, f64, DVec3)> = triangles
-        .par_iter()
+    // Blocks of triangles, each into one vector with reused buffers.
+    const BLOCK: usize = 1024;
+    let blocks: Vec<Vec<(u64, u32, f64, DVec3)>> = triangles
+        .par_chunks(BLOCK)
         .enumerate()
-        .flat_map_iter(|(t, tri)| {
-            let mut cells = Vec::new();
-            triangle_pieces(tri, depth, &mut cells);
-            cells
-                .into_iter()
-                .map(move |(k, area, moment)| (k, t as u32, area, moment))
+        .map(|(b, block)| {
+            let (mut stack, mut cells, mut out) = (Vec::new(), Vec::new(), Vec::new());
+            for (i, tri) in block.iter().enumerate() {
+                let t = (b * BLOCK + i) as u32;
+                cells.clear();
+                triangle_pieces(tri, depth, &mut stack, &mut cells);
+                out.extend(cells.iter().map(|&(k, area, moment)| (k, t, area, moment)));
+            }
+            out
         })
         .collect();
+    let mut pieces = blocks.concat();
     // Sorting by (cell, triangle) fixes the summation order whatever the thread count.
     pieces.par_sort_unstable_by_key(|p| (p.0, p.1));
     // Finest cells with a surface piece: (code, area, area-weighted centroid sum).
