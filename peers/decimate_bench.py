@@ -15,7 +15,7 @@ Usage (from the repo root, after `bash peers/setup.sh` and building the example 
 `cargo build --release -p curvlod-decimate --example simplify_file`):
 
     .venv-peers/bin/python peers/decimate_bench.py MESH... [--ratios 0.5,0.1,0.02] [--repeat 5]
-        [--hausdorff] [--binary PATH] [--out DIR]
+        [--hausdorff] [--geometry-only] [--binary PATH] [--out DIR]
 
 Prints a Markdown table.
 """
@@ -40,6 +40,8 @@ def main():
     ap.add_argument("--ratios", default="0.5,0.1,0.02")
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--hausdorff", action="store_true")
+    ap.add_argument("--geometry-only", action="store_true",
+                    help="run curvlod with --no-attributes (the peers ignore normals and UVs)")
     ap.add_argument("--samples", type=int, default=200_000)
     ap.add_argument("--binary", default=os.environ.get("CARGO_TARGET_DIR", "target") + "/release/examples/simplify_file")
     ap.add_argument("--out", default=None, help="keep curvlod's results here")
@@ -56,7 +58,8 @@ def main():
             target = round(ratio * len(faces))
             result = os.path.join(out_dir, f"{stem}.curvlod.{ratio}.ply")
             ours = json.loads(subprocess.run(
-                [args.binary, path, str(ratio), result, "--repeat", str(args.repeat)],
+                [args.binary, path, str(ratio), result, "--repeat", str(args.repeat)]
+                + (["--no-attributes"] if args.geometry_only else []),
                 check=True, capture_output=True, text=True).stdout)
             row = {"mesh": stem, "ratio": ratio, "input": len(faces),
                    "curvlod": {"seconds": ours["seconds"], "triangles": ours["triangles"],
@@ -101,6 +104,16 @@ def table(rows, with_quality):
             q = [r[m]["quality"] for m in ("curvlod", "pymeshlab-default", "pymeshlab-quality")]
             cells += [f"{x['H']:.3f}" for x in q] + [f"{x['RMS']:.4f}" for x in q]
         lines.append("| " + " | ".join(cells) + " |")
+    if with_quality and rows:
+        # Issue 4's quality goal: no worse than the better pymeshlab setting, in both H and RMS.
+        def holds(r, key):
+            best = min(r[m]["quality"][key] for m in ("pymeshlab-default", "pymeshlab-quality"))
+            return r["curvlod"]["quality"][key] <= best
+        both = sum(holds(r, "H") and holds(r, "RMS") for r in rows)
+        lines.append("")
+        lines.append(f"curvlod no worse than the better pymeshlab setting: H in {sum(holds(r, 'H') for r in rows)} of "
+                     f"{len(rows)}, RMS in {sum(holds(r, 'RMS') for r in rows)} of {len(rows)}, both in {both} of "
+                     f"{len(rows)} ({100 * both / len(rows):.0f} %)")
     return "\n".join(lines)
 
 

@@ -2,9 +2,11 @@
 //! `peers/decimate_bench.py` puts next to the peers'.
 //!
 //! ```text
-//! cargo run --release -p curvlod-decimate --example simplify_file -- IN RATIO [OUT.ply] [--repeat K]
+//! cargo run --release -p curvlod-decimate --example simplify_file -- IN RATIO [OUT.ply] [--repeat K] [--no-attributes]
 //! ```
 //! "seconds" is the median over K runs of the `simplify` call alone (no reading or writing).
+//! `--no-attributes` simplifies the geometry only (normals, UVs and seams dropped), as the peers
+//! do.
 
 use std::time::Instant;
 
@@ -20,7 +22,10 @@ fn main() {
     let free: Vec<&String> = args
         .iter()
         .enumerate()
-        .filter(|(i, a)| !a.starts_with("--") && (*i == 0 || !args[i - 1].starts_with("--")))
+        .filter(|(i, a)| {
+            !a.starts_with("--")
+                && (*i == 0 || !args[i - 1].starts_with("--") || args[i - 1] == "--no-attributes")
+        })
         .map(|(_, a)| a)
         .collect();
     let (input, ratio) = match free.as_slice() {
@@ -29,7 +34,7 @@ fn main() {
             ratio.parse::<f32>().expect("RATIO is a number"),
         ),
         _ => {
-            eprintln!("usage: simplify_file IN RATIO [OUT.ply] [--repeat K]");
+            eprintln!("usage: simplify_file IN RATIO [OUT.ply] [--repeat K] [--no-attributes]");
             std::process::exit(2);
         }
     };
@@ -37,6 +42,7 @@ fn main() {
     let mesh = curvlod_io::read(input).expect("readable mesh").mesh;
     let options = SimplifyOptions {
         target: Target::Ratio(ratio),
+        attributes: !args.iter().any(|a| a == "--no-attributes"),
         ..SimplifyOptions::default()
     };
     let mut times = Vec::new();

@@ -243,8 +243,9 @@ impl<'m> Engine<'m> {
             out_pos: mesh.positions().to_vec(),
             origin,
             diagonal,
-            quadric: vec![Quadric::default(); n],
-            kind: vec![VertexKind::Complex; n],
+            // Both are filled in parallel below.
+            quadric: Vec::new(),
+            kind: Vec::new(),
             importance: if o.curvature_weight > 0.0 {
                 o.importance.clone()
             } else {
@@ -987,15 +988,39 @@ impl<'m> Engine<'m> {
         self.queue.clear();
         /// Vertices per parallel task.
         const CHUNK: usize = 2048;
+        /// Tasks per round: each round's results are written before the next round starts, so
+        /// that the temporary `(triangle, slot, key)` lists stay a few MB whatever the mesh.
+        const ROUND: usize = 32;
+        let n = self.pos.len();
+        let chunks = n.div_ceil(CHUNK);
+        for first in (0..chunks).step_by(ROUND) {
+            self.fill_keys(first..chunks.min(first + ROUND), CHUNK);
+        }
+        let best: Vec<_> = (0..n as u32)
+            .into_par_iter()
+            .map(|v| {
+                (!self.dead[v as usize])
+                    .then(|| self.cheapest_edge(v))
+                    .flatten()
+            })
+            .collect();
+        for (v, best) in best.into_iter().enumerate() {
+            self.queue.set(v as u32, best);
+        }
+    }
+
+    /// Costs the edges of the vertices in `chunks` (of `chunk` vertices each), in parallel, and
+    /// writes their keys.
+    fn fill_keys(&mut self, chunks: std::ops::Range<usize>, chunk: usize) {
         let n = self.pos.len();
         // Per task, `(triangle, edge slot, key)` for every triangle edge, each edge costed once
         // from its smaller vertex, whose triangles give the edge's triangles without a search.
-        let keys: Vec<Vec<(u32, u8, u32)>> = (0..n.div_ceil(CHUNK))
+        let keys: Vec<Vec<(u32, u8, u32)>> = chunks
             .into_par_iter()
             .map(|c| {
                 let mut buf = vec![0.0; self.attr_buf.len()];
                 let (mut around, mut out) = (Vec::new(), Vec::new());
-                for v in (c * CHUNK) as u32..(n.min((c + 1) * CHUNK)) as u32 {
+                for v in (c * chunk) as u32..(n.min((c + 1) * chunk)) as u32 {
                     if self.dead[v as usize] {
                         continue;
                     }
@@ -1028,17 +1053,6 @@ impl<'m> Engine<'m> {
             .collect();
         for &(f, e, key) in keys.iter().flatten() {
             self.edge_key[f as usize][e as usize] = key;
-        }
-        let best: Vec<_> = (0..n as u32)
-            .into_par_iter()
-            .map(|v| {
-                (!self.dead[v as usize])
-                    .then(|| self.cheapest_edge(v))
-                    .flatten()
-            })
-            .collect();
-        for (v, best) in best.into_iter().enumerate() {
-            self.queue.set(v as u32, best);
         }
     }
 
