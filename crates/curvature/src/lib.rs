@@ -462,9 +462,15 @@ fn spatial_order(positions: &[DVec3]) -> Vec<u32> {
         }
         k
     };
-    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-    order.sort_by_key(|&i| (key(positions[i as usize]), i));
-    order
+    // Keys computed once, in parallel; (key, index) pairs are distinct, so the unstable sort
+    // gives the one order.
+    let mut keyed: Vec<(u64, u32)> = positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| (key(p), i as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 /// What every scale of one call shares.

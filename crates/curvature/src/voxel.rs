@@ -283,85 +283,112 @@ fn slice(poly: &Polygon, axis: usize, mut cell: [u32; 3], out: &mut Vec<(u64, f6
 
 /// The marked cells at every depth in `depths` (each at most `depth`), for triangles given in
 /// finest cell units.
+///
+/// A finest cell's area and centroid sum add its pieces in triangle order, and a coarser
+/// cell's add its finest children in Morton order, whatever the thread count. The work is cut
+/// into buckets, the cells of one coarse depth (at most every depth in `depths`): each
+/// bucket holds whole cells of every depth built, so buckets are independent, and they come
+/// in Morton order.
 pub(crate) fn voxelize(
     triangles: &[[DVec3; 3]],
     depth: u32,
     depths: &[u32],
     placement: PointPlacement,
 ) -> Vec<Level> {
-    // Blocks of triangles, each into one vector with reused buffers.
+    // Blocks of triangles, in triangle order; each block's pieces sorted stably by cell, so
+    // that the pieces of one cell stay in triangle order.
     const BLOCK: usize = 1024;
-    let blocks: Vec<Vec<(u64, u32, f64, DVec3)>> = triangles
+    let coarse = depths.iter().copied().min().unwrap_or(depth).min(4);
+    let bucket_shift = 3 * (depth - coarse);
+    let buckets = 1usize << (3 * coarse);
+    let blocks: Vec<(Vec<Piece>, Vec<u32>)> = triangles
         .par_chunks(BLOCK)
-        .enumerate()
-        .map(|(b, block)| {
-            let (mut stack, mut cells, mut out) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, tri) in block.iter().enumerate() {
-                let t = (b * BLOCK + i) as u32;
-                cells.clear();
+        .map(|block| {
+            let (mut stack, mut cells) = (Vec::new(), Vec::new());
+            for tri in block {
                 triangle_pieces(tri, depth, &mut stack, &mut cells);
-                out.extend(cells.iter().map(|&(k, area, moment)| (k, t, area, moment)));
             }
-            out
+            cells.sort_by_key(|p| p.0);
+            // bounds[b]..bounds[b + 1]: the pieces of bucket b.
+            let mut bounds = vec![0u32; buckets + 1];
+            for p in &cells {
+                bounds[(p.0 >> bucket_shift) as usize + 1] += 1;
+            }
+            for b in 1..bounds.len() {
+                bounds[b] += bounds[b - 1];
+            }
+            (cells, bounds)
         })
         .collect();
-    let mut pieces = blocks.concat();
-    // Sorting by (cell, triangle) fixes the summation order whatever the thread count.
-    pieces.par_sort_unstable_by_key(|p| (p.0, p.1));
-    // Finest cells with a surface piece: (code, area, area-weighted centroid sum).
-    let mut finest: Vec<(u64, f64, DVec3)> = Vec::new();
-    for &(k, _, area, moment) in &pieces {
-        match finest.last_mut() {
-            Some(last) if last.0 == k => {
-                last.1 += area;
-                last.2 += moment;
+    let per_bucket: Vec<Vec<Level>> = (0..buckets)
+        .into_par_iter()
+        .map(|b| {
+            let mut pieces: Vec<Piece> = Vec::new();
+            for (cells, bounds) in &blocks {
+                pieces.extend_from_slice(&cells[bounds[b] as usize..bounds[b + 1] as usize]);
             }
-            _ => finest.push((k, area, moment)),
-        }
-    }
+            pieces.sort_by_key(|p| p.0);
+            let finest = merge(pieces.iter().copied(), 0);
+            depths
+                .iter()
+                .map(|&d| level(&finest, depth, d, placement))
+                .collect()
+        })
+        .collect();
     depths
         .iter()
-        .map(|&d| {
-            let shift = 3 * (depth - d);
-            let scale = 0.5f64.powi((depth - d) as i32);
-            let mut cells = Vec::new();
-            let mut points = Vec::new();
-            let mut acc: Option<(u64, f64, DVec3)> = None;
-            let mut flush = |(k, area, moment): (u64, f64, DVec3)| {
-                let c = unmorton(k);
-                cells.push(c);
-                points.push(match placement {
-                    PointPlacement::Surface => moment / area * scale,
-                    PointPlacement::Centers => {
-                        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) + DVec3::splat(0.5)
-                    }
-                });
-            };
-            for &(k, area, moment) in &finest {
-                let parent = k >> shift;
-                match &mut acc {
-                    Some(a) if a.0 == parent => {
-                        a.1 += area;
-                        a.2 += moment;
-                    }
-                    _ => {
-                        if let Some(a) = acc.take() {
-                            flush(a);
-                        }
-                        acc = Some((parent, area, moment));
-                    }
-                }
-            }
-            if let Some(a) = acc {
-                flush(a);
-            }
+        .enumerate()
+        .map(|(i, &d)| {
+            let parts = || per_bucket.iter().map(|levels| &levels[i]);
             Level {
                 depth: d,
-                cells,
-                points,
+                cells: parts().flat_map(|l| l.cells.iter().copied()).collect(),
+                points: parts().flat_map(|l| l.points.iter().copied()).collect(),
             }
         })
         .collect()
+}
+
+/// A surface piece in a finest cell: (Morton code, area, area-weighted centroid sum).
+type Piece = (u64, f64, DVec3);
+
+/// Sums consecutive pieces with equal `code >> shift`, in order: (that parent code, area,
+/// area-weighted centroid sum).
+fn merge(pieces: impl Iterator<Item = Piece>, shift: u32) -> Vec<Piece> {
+    let mut out: Vec<Piece> = Vec::new();
+    for (k, area, moment) in pieces {
+        let parent = k >> shift;
+        match out.last_mut() {
+            Some(last) if last.0 == parent => {
+                last.1 += area;
+                last.2 += moment;
+            }
+            _ => out.push((parent, area, moment)),
+        }
+    }
+    out
+}
+
+/// The cells of depth `d` and their points from the finest cells (in Morton order).
+fn level(finest: &[Piece], depth: u32, d: u32, placement: PointPlacement) -> Level {
+    let scale = 0.5f64.powi((depth - d) as i32);
+    let merged = merge(finest.iter().copied(), 3 * (depth - d));
+    let cells: Vec<[u32; 3]> = merged.iter().map(|p| unmorton(p.0)).collect();
+    let points = merged
+        .iter()
+        .zip(&cells)
+        .map(|(&(_, area, moment), c)| match placement {
+            PointPlacement::Surface => moment / area * scale,
+            PointPlacement::Centers => {
+                DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) + DVec3::splat(0.5)
+            }
+        })
+        .collect();
+    Level {
+        depth: d,
+        cells,
+        points,
+    }
 }
 
 #[cfg(test)]
