@@ -15,8 +15,8 @@ use rayon::prelude::*;
 use crate::attributes::{assemble, Layout};
 use crate::kinds::{EdgeKind, VertexKind, CAN_COLLAPSE, REQUIRED_EDGE};
 use crate::quadric::{
-    add_attribute_plane, attribute_gradients, attribute_stride, optimal_attributes,
-    reduced_attribute_quadric, Quadric,
+    add_attribute_plane, attribute_gradients, attribute_stride, boundary_edge_weight,
+    optimal_attributes, reduced_attribute_quadric, triangle_weight, Quadric,
 };
 use crate::queue::{cost_bits, VertexHeap};
 use crate::record::CollapseRecord;
@@ -354,7 +354,11 @@ impl<'m> Engine<'m> {
                 continue;
             }
             let unit = n / len;
-            sum.add(&Quadric::from_plane(unit, -unit.dot(a), 0.5 * len));
+            sum.add(&Quadric::from_plane(
+                unit,
+                -unit.dot(a),
+                triangle_weight(0.5 * len),
+            ));
             // Manifold and seam vertices have closed fans: no boundary edge to look for.
             let interior = matches!(
                 self.kind[v as usize],
@@ -377,7 +381,7 @@ impl<'m> Engine<'m> {
                 sum.add(&Quadric::from_plane(
                     m,
                     -m.dot(pu),
-                    boundary_weight * edge.length_squared(),
+                    boundary_weight * boundary_edge_weight(edge.length()),
                 ));
             }
         }
@@ -506,7 +510,7 @@ impl<'m> Engine<'m> {
             }
             for &w in &c {
                 let q = &mut quadrics[w as usize * stride..(w as usize + 1) * stride];
-                add_attribute_plane(q, area, &g, &d, &weights);
+                add_attribute_plane(q, triangle_weight(area), &g, &d, &weights);
             }
         }
         self.attr_buf = vec![0.0; stride];

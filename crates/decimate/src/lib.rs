@@ -3,7 +3,8 @@
 //! What it implements:
 //!
 //! * Michael Garland and Paul S. Heckbert, *Surface Simplification Using Quadric Error
-//!   Metrics*, SIGGRAPH 1997: area-weighted plane quadrics, boundary constraint planes, optimal
+//!   Metrics*, SIGGRAPH 1997: plane quadrics (weighted by √area rather than area, for the
+//!   Hausdorff distance on scans: see `quadric.rs`), boundary constraint planes, optimal
 //!   placement by a 3×3 solve, a priority queue of edge collapses.
 //! * Hugues Hoppe, *New Quadric Metric for Simplifying Meshes with Appearance Attributes*,
 //!   IEEE Visualization 1999: attribute quadrics per wedge (normals, UVs, colours), so that
@@ -87,7 +88,8 @@ pub struct SimplifyOptions {
     /// to the original planes its quadric holds). Default: `None`, no bound.
     pub max_error: Option<f32>,
     /// Weight of the boundary constraint planes (perpendicular to the surface through every
-    /// boundary edge, weighted by the edge's squared length) relative to the surface planes.
+    /// boundary edge, weighted by the edge's length) relative to the surface planes (weighted by
+    /// the square root of their area).
     /// Default 10: pulling a border inwards changes the silhouette, so it should cost more than
     /// the same displacement across a surface; with 10, a border vertex moved by `d` costs
     /// about as much as an interior vertex moved by `√10·d ≈ 3d`.

@@ -1,8 +1,9 @@
 //! Quadric error metrics in f64.
 //!
 //! * Geometry: Garland and Heckbert, *Surface Simplification Using Quadric Error Metrics*,
-//!   SIGGRAPH 1997. Each triangle contributes the squared distance to its plane, weighted by its
-//!   area (section 5 of the paper: area weighting makes the metric independent of tessellation).
+//!   SIGGRAPH 1997. Each triangle contributes the squared distance to its plane, weighted by
+//!   [`triangle_weight`]: the square root of its area, where the paper weights by the area
+//!   itself (its section 5); see that function for why.
 //! * Attributes: Hoppe, *New Quadric Metric for Simplifying Meshes with Appearance Attributes*,
 //!   IEEE Visualization 1999. An attribute `s` over a triangle is the linear field
 //!   `s(p) = g·p + d` in the triangle's plane; the quadric measures `area · (s − g·p − d)²`. For a
@@ -11,6 +12,30 @@
 //!   vertex with its attributes taken into account.
 
 use glam::{DMat3, DVec3};
+
+/// The weight of a triangle's plane (and of its attribute quadrics) in the quadrics of its
+/// corners: `√area`, in the unit-diagonal frame.
+///
+/// Garland and Heckbert weight by area, which makes the error an integral over the surface,
+/// independent of the tessellation. Scans are tessellated densely where they have detail, and
+/// area weighting lets a small feature (a thin rim, a lip, a spike) go cheaply, because its
+/// triangles are small: the error sum stays low while the worst point, the Hausdorff distance,
+/// grows. Unweighted planes (weight 1) overcorrect and let large flat regions drift. `√area`,
+/// a length, is between the two. Measured over seven scans of ../shared (face, mountain,
+/// nefertiti, armadillo, bunny, koala, camelhead; geometry only, pymeshlab's Hausdorff both
+/// ways, BENCHMARKS.md "Plane weights"): against area weighting it lowered the symmetric
+/// Hausdorff distance on all seven at 10 % of the triangles (by 7 to 53 %) and on six at 2 %,
+/// RMS within ±6 %; exponents 0.25 and 0.75 did worse than 0.5.
+pub(crate) fn triangle_weight(area: f64) -> f64 {
+    area.sqrt()
+}
+
+/// The weight of a boundary edge's constraint plane per unit of
+/// [`crate::SimplifyOptions::boundary_weight`]: the edge's length, the same dimension as
+/// [`triangle_weight`], so that their ratio does not depend on the mesh's resolution.
+pub(crate) fn boundary_edge_weight(length: f64) -> f64 {
+    length
+}
 
 /// `Q(p) = pᵀ A p + 2 bᵀ p + c`, with `A` symmetric (stored as its upper triangle), plus the
 /// total weight `w` (area) that went into it, so that `Q(p) / w` is a mean squared distance.

@@ -89,7 +89,10 @@ fn a_flat_grid_decimates_to_two_triangles_on_its_plane() {
         .collect();
     expected.sort_unstable();
     assert_eq!(corners, expected);
-    assert!(out.report.max_error < 1e-9);
+    // Zero up to rounding: the corners above are exact, and the reported error (a quadric
+    // evaluated as pᵀAp + 2bᵀp + c, which cancels to ~1e-8 of the diagonal) is below the
+    // resolution of f32 coordinates.
+    assert!(out.report.max_error < f32::EPSILON as f64);
 }
 
 #[test]
