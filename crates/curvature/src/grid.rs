@@ -66,12 +66,14 @@ pub(crate) struct Scratch {
     z_segments: Vec<usize>,
     /// One vertex's chords through the segments its ball reaches.
     chords: Vec<Chord>,
+    /// The AVX2 moments pass's blocks for the Σ|d| pass: per block the eight x, y, z relative
+    /// to the vertex (zero outside) and the inside mask.
+    kept: Vec<i32>,
 }
 
-/// The candidates of one row: `Scratch::cx[start..end]`, sorted by x.
+/// The candidates of one row: `Scratch::cx[start..end]`, sorted by x (its row along z is
+/// known from `Scratch::z_segments`).
 struct Segment {
-    /// Row index along z.
-    bz: i64,
     /// Row index along y.
     by: i64,
     start: usize,
@@ -338,7 +340,6 @@ impl BallGrid {
                 s.cy.resize(padded, SENTINEL);
                 s.cz.resize(padded, SENTINEL);
                 s.segments.push(Segment {
-                    bz,
                     by,
                     start: begin,
                     end: padded,
@@ -346,6 +347,9 @@ impl BallGrid {
             }
         }
         s.z_segments.push(s.segments.len());
+        if s.kept.len() < 4 * s.cx.len() {
+            s.kept.resize(4 * s.cx.len(), 0);
+        }
     }
 
     /// Fills `s.chords` with the chords of the ball around `v` through the group's segments.
@@ -362,39 +366,53 @@ impl BallGrid {
         let (y0, y1) = (self.row(vy as f64 - r), self.row(vy as f64 + r));
         s.chords.clear();
         // The vertex's rows along z lie within the group's: only their segments.
-        let first = s.z_segments[(z0 - s.z_first) as usize];
-        let last = s.z_segments[(z1 - s.z_first) as usize + 1];
-        for seg in &s.segments[first..last] {
-            if seg.by < y0 || seg.by > y1 {
+        for bz in z0..=z1 {
+            let row = (bz - s.z_first) as usize;
+            let segments = &s.segments[s.z_segments[row]..s.z_segments[row + 1]];
+            if segments.is_empty() {
                 continue;
             }
-            let gz = self.gap(vz, vz, seg.bz);
-            let gy = self.gap(vy, vy, seg.by);
-            let rest = r * r - gz * gz - gy * gy;
-            if rest < 0.0 {
+            let gz = self.gap(vz, vz, bz);
+            // `rest` below is (r² − gz²) − gy², evaluated in that order as always.
+            let rest_z = r * r - gz * gz;
+            if rest_z < 0.0 {
                 continue;
             }
-            // The chord of the ball along x at this row's closest y and z; the casts saturate,
-            // which keeps `x_lo <= x` and `x <= x_hi` as they are for every i32 x.
-            let half = rest.sqrt();
-            let x_lo = (vx as f64 - half).floor() as i32;
-            let x_hi = (vx as f64 + half).ceil() as i32;
-            // The segment is sorted by x (padding last): the blocks meeting the chord are a run.
-            let mut start = seg.start;
-            while start < seg.end && s.cx[start + LANES - 1] < x_lo {
-                start += LANES;
-            }
-            let mut end = start;
-            while end < seg.end && s.cx[end] <= x_hi {
-                end += LANES;
-            }
-            if start < end {
-                s.chords.push(Chord {
-                    start,
-                    end,
-                    x_lo,
-                    x_hi,
-                });
+            for seg in segments {
+                if seg.by < y0 {
+                    continue;
+                }
+                if seg.by > y1 {
+                    break;
+                }
+                let gy = self.gap(vy, vy, seg.by);
+                let rest = rest_z - gy * gy;
+                if rest < 0.0 {
+                    continue;
+                }
+                // The chord of the ball along x at this row's closest y and z; the casts
+                // saturate, which keeps `x_lo <= x` and `x <= x_hi` as they are for every x.
+                let half = rest.sqrt();
+                let x_lo = (vx as f64 - half).floor() as i32;
+                let x_hi = (vx as f64 + half).ceil() as i32;
+                // The segment is sorted by x (padding last): the blocks meeting the chord are
+                // a run.
+                let mut start = seg.start;
+                while start < seg.end && s.cx[start + LANES - 1] < x_lo {
+                    start += LANES;
+                }
+                let mut end = start;
+                while end < seg.end && s.cx[end] <= x_hi {
+                    end += LANES;
+                }
+                if start < end {
+                    s.chords.push(Chord {
+                        start,
+                        end,
+                        x_lo,
+                        x_hi,
+                    });
+                }
             }
         }
     }
@@ -420,7 +438,7 @@ impl BallGrid {
             {
                 // SAFETY: AVX2 is true only under `sample_block_avx2`, whose caller checked
                 // that the CPU supports AVX2.
-                unsafe { simd::moments(&points, &s.chords, v, r2) }
+                unsafe { simd::moments(&points, &s.chords, v, r2, &mut s.kept) }
             }
             #[cfg(not(target_arch = "x86_64"))]
             unreachable!("AVX2 kernels exist on x86_64 only")
@@ -451,7 +469,7 @@ impl BallGrid {
             #[cfg(target_arch = "x86_64")]
             {
                 // SAFETY: as for the moments above.
-                unsafe { simd::abs_sum(&points, &s.chords, v, r2, plane_terms) }
+                unsafe { simd::abs_sum(&s.kept, &s.chords, plane_terms) }
             }
             #[cfg(not(target_arch = "x86_64"))]
             unreachable!("AVX2 kernels exist on x86_64 only")
@@ -544,9 +562,10 @@ mod portable {
     }
 }
 
-/// The kernels with AVX2: eight candidates per step, the f32 ball test in one register and
-/// the f64 sums in two. No fused multiply-add, so every product and sum rounds as in
-/// [`portable`]; the sums are exact, so their lane split does not matter.
+/// The kernels with AVX2: eight candidates per step, the f32 ball test in one register, the
+/// moments in integer lanes (exact) and Σ|d| in f64 lanes. No fused multiply-add, so every
+/// rounded operation rounds as in [`portable`]; the sums are exact, so their lane split does
+/// not matter. The moments pass keeps its blocks (coordinates and mask) for the Σ|d| pass.
 #[cfg(target_arch = "x86_64")]
 mod simd {
     use std::arch::x86_64::*;
@@ -555,9 +574,34 @@ mod simd {
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn load(s: &[i32], i: usize) -> __m256i {
-        let s: &[i32; LANES] = s[i..i + LANES].try_into().expect("whole blocks");
+    fn load(s: &[i32]) -> __m256i {
+        let s: &[i32; LANES] = s.try_into().expect("whole blocks");
+        // One unaligned load once compiled (the same instruction count as `loadu`).
         _mm256_setr_epi32(s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7])
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn store(s: &mut [i32], v: __m256i) {
+        let s: &mut [i32; LANES] = s.try_into().expect("whole blocks");
+        // SAFETY: `s` is eight writable i32, the 32 bytes the unaligned store writes. Keeping
+        // the moments pass's blocks for the Σ|d| pass instead of testing the ball again cut
+        // the instructions of a whole run on the horse by 9 % (callgrind), and there is no
+        // safe store of a vector register.
+        unsafe { _mm256_storeu_si256(s.as_mut_ptr().cast(), v) }
+    }
+
+    /// The blocks of one chord: x, y and z of eight candidates each.
+    fn blocks<'a>(
+        p: &'a Candidates,
+        c: &Chord,
+    ) -> impl Iterator<Item = (&'a [i32], &'a [i32], &'a [i32])> + 'a {
+        let r = c.start..c.end;
+        p.x[r.clone()]
+            .chunks_exact(LANES)
+            .zip(p.y[r.clone()].chunks_exact(LANES))
+            .zip(p.z[r].chunks_exact(LANES))
+            .map(|((x, y), z)| (x, y, z))
     }
 
     #[target_feature(enable = "avx2")]
@@ -587,16 +631,15 @@ mod simd {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn block(
-        p: &Candidates,
-        i: usize,
+        (x, y, z): (&[i32], &[i32], &[i32]),
         b: &Ball,
         lo: __m256i,
         hi: __m256i,
     ) -> (__m256i, [__m256i; 3]) {
-        let px = load(p.x, i);
+        let px = load(x);
         let dx = _mm256_sub_epi32(px, b.v[0]);
-        let dy = _mm256_sub_epi32(load(p.y, i), b.v[1]);
-        let dz = _mm256_sub_epi32(load(p.z, i), b.v[2]);
+        let dy = _mm256_sub_epi32(load(y), b.v[1]);
+        let dz = _mm256_sub_epi32(load(z), b.v[2]);
         let (fx, fy, fz) = (
             _mm256_cvtepi32_ps(dx),
             _mm256_cvtepi32_ps(dy),
@@ -642,7 +685,22 @@ mod simd {
         }
     }
 
-    /// [`super::portable::moments`], eight candidates at a time.
+    /// The four i64 lanes of `v`, summed.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn sum_epi64(v: __m256i) -> i64 {
+        _mm256_extract_epi64::<0>(v)
+            + _mm256_extract_epi64::<1>(v)
+            + _mm256_extract_epi64::<2>(v)
+            + _mm256_extract_epi64::<3>(v)
+    }
+
+    /// Blocks whose coordinate sums may wait in i32 lanes: a coordinate inside the ball is
+    /// below 2^23 in magnitude (see `BallGrid::new`), so 128 blocks stay below 2^30.
+    const FLUSH: u32 = 128;
+
+    /// [`super::portable::moments`], eight candidates at a time, in integers: the sums are
+    /// integers below 2^53, so they convert to the same f64 as the portable f64 sums.
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(super) fn moments(
@@ -650,59 +708,73 @@ mod simd {
         chords: &[Chord],
         v: [i32; 3],
         r2: f32,
+        kept: &mut [i32],
     ) -> (u32, [f64; 9]) {
         let b = ball(v, r2);
-        let mut acc = [_mm256_setzero_pd(); 9];
-        let mut count = _mm256_setzero_si256();
-        let add = |acc: &mut [__m256d; 9], x: __m256d, y: __m256d, z: __m256d| {
-            let terms = [
-                x,
-                y,
-                z,
-                _mm256_mul_pd(x, x),
-                _mm256_mul_pd(x, y),
-                _mm256_mul_pd(x, z),
-                _mm256_mul_pd(y, y),
-                _mm256_mul_pd(y, z),
-                _mm256_mul_pd(z, z),
-            ];
-            for (a, t) in acc.iter_mut().zip(terms) {
-                *a = _mm256_add_pd(*a, t);
+        let mut kept = kept.chunks_exact_mut(4 * LANES);
+        let zero = _mm256_setzero_si256();
+        let (mut linear, mut pending, mut quadratic) = ([zero; 3], [zero; 3], [zero; 6]);
+        let mut count = zero;
+        let mut blocks_pending = 0u32;
+        // Adds the i32 lanes of `pending` to the i64 lanes of `linear`.
+        let flush = |linear: &mut [__m256i; 3], pending: &mut [__m256i; 3]| {
+            for (l, p) in linear.iter_mut().zip(pending.iter_mut()) {
+                let lo = _mm256_cvtepi32_epi64(_mm256_castsi256_si128(*p));
+                let hi = _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(*p));
+                *l = _mm256_add_epi64(*l, _mm256_add_epi64(lo, hi));
+                *p = _mm256_setzero_si256();
             }
         };
         for c in chords {
             let (lo, hi) = (_mm256_set1_epi32(c.x_lo), _mm256_set1_epi32(c.x_hi));
-            for i in (c.start..c.end).step_by(LANES) {
-                let (inside, [dx, dy, dz]) = block(p, i, &b, lo, hi);
+            for xyz in blocks(p, c) {
+                let (inside, d) = block(xyz, &b, lo, hi);
+                let out = kept.next().expect("room for every candidate block");
+                for (o, v) in out.chunks_exact_mut(LANES).zip([d[0], d[1], d[2], inside]) {
+                    store(o, v);
+                }
                 count = _mm256_sub_epi32(count, inside);
-                add(
-                    &mut acc,
-                    half::<false>(dx),
-                    half::<false>(dy),
-                    half::<false>(dz),
-                );
-                add(
-                    &mut acc,
-                    half::<true>(dx),
-                    half::<true>(dy),
-                    half::<true>(dz),
-                );
+                for (p, d) in pending.iter_mut().zip(d) {
+                    *p = _mm256_add_epi32(*p, d);
+                }
+                blocks_pending += 1;
+                if blocks_pending == FLUSH {
+                    flush(&mut linear, &mut pending);
+                    blocks_pending = 0;
+                }
+                // Products of the even i32 lanes, and of the odd ones moved down: exact i64.
+                let [dx, dy, dz] = d;
+                let [ox, oy, oz] = d.map(|v| _mm256_srli_epi64::<32>(v));
+                let products = [
+                    (dx, dx, ox, ox),
+                    (dx, dy, ox, oy),
+                    (dx, dz, ox, oz),
+                    (dy, dy, oy, oy),
+                    (dy, dz, oy, oz),
+                    (dz, dz, oz, oz),
+                ];
+                for (q, (a, b, c, d)) in quadratic.iter_mut().zip(products) {
+                    let t = _mm256_add_epi64(_mm256_mul_epi32(a, b), _mm256_mul_epi32(c, d));
+                    *q = _mm256_add_epi64(*q, t);
+                }
             }
         }
-        (sum_epi32(count) as u32, acc.map(|a| sum_pd(a)))
+        flush(&mut linear, &mut pending);
+        let [x, y, z] = linear.map(|l| sum_epi64(l) as f64);
+        let [xx, xy, xz, yy, yz, zz] = quadratic.map(|q| sum_epi64(q) as f64);
+        (sum_epi32(count) as u32, [x, y, z, xx, xy, xz, yy, yz, zz])
     }
 
-    /// [`super::portable::abs_sum`], eight candidates at a time.
+    /// [`super::portable::abs_sum`], eight candidates at a time, from the blocks that
+    /// [`moments`] kept for the same chords.
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(super) fn abs_sum(
-        p: &Candidates,
+        kept: &[i32],
         chords: &[Chord],
-        v: [i32; 3],
-        r2: f32,
         (n, offset, scale): ([f64; 3], f64, f64),
     ) -> f64 {
-        let b = ball(v, r2);
+        let blocks: usize = chords.iter().map(|c| (c.end - c.start) / LANES).sum();
         let [nx, ny, nz] = n.map(|c| _mm256_set1_pd(c));
         let (off, sc, round) = (
             _mm256_set1_pd(offset),
@@ -725,29 +797,24 @@ mod simd {
             );
             _mm256_and_pd(t, inside)
         };
-        for c in chords {
-            let (lo, hi) = (_mm256_set1_epi32(c.x_lo), _mm256_set1_epi32(c.x_hi));
-            for i in (c.start..c.end).step_by(LANES) {
-                let (inside, [dx, dy, dz]) = block(p, i, &b, lo, hi);
-                let in_lo =
-                    _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(inside)));
-                let in_hi = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(
-                    _mm256_extracti128_si256::<1>(inside),
-                ));
-                sum = _mm256_add_pd(
-                    sum,
-                    term(
-                        half::<false>(dx),
-                        half::<false>(dy),
-                        half::<false>(dz),
-                        in_lo,
-                    ),
-                );
-                sum = _mm256_add_pd(
-                    sum,
-                    term(half::<true>(dx), half::<true>(dy), half::<true>(dz), in_hi),
-                );
-            }
+        for block in kept[..blocks * 4 * LANES].chunks_exact(4 * LANES) {
+            let [dx, dy, dz, inside] = [0, 1, 2, 3].map(|k| load(&block[k * LANES..][..LANES]));
+            let in_lo = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(inside)));
+            let in_hi =
+                _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(inside)));
+            sum = _mm256_add_pd(
+                sum,
+                term(
+                    half::<false>(dx),
+                    half::<false>(dy),
+                    half::<false>(dz),
+                    in_lo,
+                ),
+            );
+            sum = _mm256_add_pd(
+                sum,
+                term(half::<true>(dx), half::<true>(dy), half::<true>(dz), in_hi),
+            );
         }
         sum_pd(sum)
     }

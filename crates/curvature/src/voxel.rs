@@ -121,8 +121,13 @@ impl Polygon {
         Polygon { v, n: 3 }
     }
 
-    /// The part with `p[axis] >= plane` (`keep_above`) or `p[axis] <= plane`.
-    fn clip(&self, axis: usize, plane: f64, keep_above: bool) -> Polygon {
+    const EMPTY: Polygon = Polygon {
+        v: [DVec3::ZERO; 9],
+        n: 0,
+    };
+
+    /// The part with `p[axis] >= plane` (`keep_above`) or `p[axis] <= plane`, into `out`.
+    fn clip_into(&self, axis: usize, plane: f64, keep_above: bool, out: &mut Polygon) {
         let inside = |p: &DVec3| {
             if keep_above {
                 p[axis] >= plane
@@ -130,17 +135,16 @@ impl Polygon {
                 p[axis] <= plane
             }
         };
+        out.n = 0;
         // Wholly on one side: the loop below would copy every corner in order, or none.
         let n_inside = self.v[..self.n].iter().filter(|p| inside(p)).count();
         if n_inside == self.n {
-            return *self;
+            out.v[..self.n].copy_from_slice(&self.v[..self.n]);
+            out.n = self.n;
+            return;
         }
-        let mut out = Polygon {
-            v: [DVec3::ZERO; 9],
-            n: 0,
-        };
         if n_inside == 0 {
-            return out;
+            return;
         }
         for i in 0..self.n {
             let next = if i + 1 == self.n { 0 } else { i + 1 };
@@ -160,12 +164,20 @@ impl Polygon {
                 out.n += 1;
             }
         }
-        out
+    }
+
+    /// The part inside the slab `lo <= p[axis] <= lo + width`, into `out` (`tmp` is scratch).
+    fn slab_into(&self, axis: usize, lo: f64, width: f64, tmp: &mut Polygon, out: &mut Polygon) {
+        self.clip_into(axis, lo, true, tmp);
+        tmp.clip_into(axis, lo + width, false, out);
     }
 
     /// The part inside the slab `lo <= p[axis] <= lo + width`.
+    #[cfg(test)]
     fn slab(&self, axis: usize, lo: f64, width: f64) -> Polygon {
-        self.clip(axis, lo, true).clip(axis, lo + width, false)
+        let (mut tmp, mut out) = (Polygon::EMPTY, Polygon::EMPTY);
+        self.slab_into(axis, lo, width, &mut tmp, &mut out);
+        out
     }
 
     fn range(&self, axis: usize) -> (f64, f64) {
@@ -228,11 +240,11 @@ fn triangle_pieces(
         let size = (1u32 << (depth - level)) as f64;
         if level == slice_level {
             let min = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * size;
-            let mut piece = whole;
-            for axis in 0..3 {
-                piece = piece.slab(axis, min[axis], size);
-            }
-            slice(&piece, 0, [0; 3], out);
+            let (mut tmp, mut a, mut b) = (Polygon::EMPTY, Polygon::EMPTY, Polygon::EMPTY);
+            whole.slab_into(0, min[0], size, &mut tmp, &mut a);
+            a.slab_into(1, min[1], size, &mut tmp, &mut b);
+            b.slab_into(2, min[2], size, &mut tmp, &mut a);
+            slice(&a, 0, [0; 3], out);
             continue;
         }
         let child_size = size / 2.0;
@@ -270,13 +282,15 @@ fn slice(poly: &Polygon, axis: usize, mut cell: [u32; 3], out: &mut Vec<(u64, f6
     }
     let (lo, hi) = poly.range(axis);
     let (first, last) = (lo.floor().max(0.0) as u32, (hi.ceil() as u32).max(1) - 1);
-    for i in first..=last.max(first) {
+    if first >= last {
+        cell[axis] = first;
+        slice(poly, axis + 1, cell, out);
+        return;
+    }
+    let (mut tmp, mut piece) = (Polygon::EMPTY, Polygon::EMPTY);
+    for i in first..=last {
         cell[axis] = i;
-        let piece = if first == last {
-            *poly
-        } else {
-            poly.slab(axis, i as f64, 1.0)
-        };
+        poly.slab_into(axis, i as f64, 1.0, &mut tmp, &mut piece);
         slice(&piece, axis + 1, cell, out);
     }
 }
