@@ -68,7 +68,7 @@ pub(crate) struct Scratch {
     chords: Vec<Chord>,
     /// The AVX2 moments pass's blocks for the Σ|d| pass: per block the eight x, y, z relative
     /// to the vertex (zero outside) and the inside mask.
-    kept: Vec<i32>,
+    kept: Vec<Kept>,
 }
 
 /// The candidates of one row: `Scratch::cx[start..end]`, sorted by x (its row along z is
@@ -89,6 +89,10 @@ struct Chord {
     x_lo: i32,
     x_hi: i32,
 }
+
+/// One block of the AVX2 moments pass, kept for the Σ|d| pass: x, y, z relative to the
+/// vertex (zero outside the ball) and the mask (all ones inside).
+type Kept = [[i32; LANES]; 4];
 
 /// Points per block of the query kernels: the candidates of a row are padded to whole blocks.
 const LANES: usize = 8;
@@ -347,8 +351,8 @@ impl BallGrid {
             }
         }
         s.z_segments.push(s.segments.len());
-        if s.kept.len() < 4 * s.cx.len() {
-            s.kept.resize(4 * s.cx.len(), 0);
+        if s.kept.len() < s.cx.len() / LANES {
+            s.kept.resize(s.cx.len() / LANES, [[0; LANES]; 4]);
         }
     }
 
@@ -570,20 +574,18 @@ mod portable {
 mod simd {
     use std::arch::x86_64::*;
 
-    use super::{Candidates, Chord, LANES, ROUND};
+    use super::{Candidates, Chord, Kept, LANES, ROUND};
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn load(s: &[i32]) -> __m256i {
-        let s: &[i32; LANES] = s.try_into().expect("whole blocks");
+    fn load(s: &[i32; LANES]) -> __m256i {
         // One unaligned load once compiled (the same instruction count as `loadu`).
         _mm256_setr_epi32(s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7])
     }
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn store(s: &mut [i32], v: __m256i) {
-        let s: &mut [i32; LANES] = s.try_into().expect("whole blocks");
+    fn store(s: &mut [i32; LANES], v: __m256i) {
         // SAFETY: `s` is eight writable i32, the 32 bytes the unaligned store writes. Keeping
         // the moments pass's blocks for the Σ|d| pass instead of testing the ball again cut
         // the instructions of a whole run on the horse by 9 % (callgrind), and there is no
@@ -595,13 +597,14 @@ mod simd {
     fn blocks<'a>(
         p: &'a Candidates,
         c: &Chord,
-    ) -> impl Iterator<Item = (&'a [i32], &'a [i32], &'a [i32])> + 'a {
+    ) -> impl Iterator<Item = (&'a [i32; LANES], &'a [i32; LANES], &'a [i32; LANES])> + 'a {
         let r = c.start..c.end;
-        p.x[r.clone()]
-            .chunks_exact(LANES)
-            .zip(p.y[r.clone()].chunks_exact(LANES))
-            .zip(p.z[r].chunks_exact(LANES))
-            .map(|((x, y), z)| (x, y, z))
+        let (x, y, z) = (
+            p.x[r.clone()].as_chunks::<LANES>().0,
+            p.y[r.clone()].as_chunks::<LANES>().0,
+            p.z[r].as_chunks::<LANES>().0,
+        );
+        x.iter().zip(y).zip(z).map(|((x, y), z)| (x, y, z))
     }
 
     #[target_feature(enable = "avx2")]
@@ -631,7 +634,7 @@ mod simd {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn block(
-        (x, y, z): (&[i32], &[i32], &[i32]),
+        (x, y, z): (&[i32; LANES], &[i32; LANES], &[i32; LANES]),
         b: &Ball,
         lo: __m256i,
         hi: __m256i,
@@ -708,10 +711,10 @@ mod simd {
         chords: &[Chord],
         v: [i32; 3],
         r2: f32,
-        kept: &mut [i32],
+        kept: &mut [Kept],
     ) -> (u32, [f64; 9]) {
         let b = ball(v, r2);
-        let mut kept = kept.chunks_exact_mut(4 * LANES);
+        let mut kept = kept.iter_mut();
         let zero = _mm256_setzero_si256();
         let (mut linear, mut pending, mut quadratic) = ([zero; 3], [zero; 3], [zero; 6]);
         let mut count = zero;
@@ -730,9 +733,10 @@ mod simd {
             for xyz in blocks(p, c) {
                 let (inside, d) = block(xyz, &b, lo, hi);
                 let out = kept.next().expect("room for every candidate block");
-                for (o, v) in out.chunks_exact_mut(LANES).zip([d[0], d[1], d[2], inside]) {
-                    store(o, v);
-                }
+                store(&mut out[0], d[0]);
+                store(&mut out[1], d[1]);
+                store(&mut out[2], d[2]);
+                store(&mut out[3], inside);
                 count = _mm256_sub_epi32(count, inside);
                 for (p, d) in pending.iter_mut().zip(d) {
                     *p = _mm256_add_epi32(*p, d);
@@ -770,7 +774,7 @@ mod simd {
     #[target_feature(enable = "avx2")]
     #[inline]
     pub(super) fn abs_sum(
-        kept: &[i32],
+        kept: &[Kept],
         chords: &[Chord],
         (n, offset, scale): ([f64; 3], f64, f64),
     ) -> f64 {
@@ -797,8 +801,8 @@ mod simd {
             );
             _mm256_and_pd(t, inside)
         };
-        for block in kept[..blocks * 4 * LANES].chunks_exact(4 * LANES) {
-            let [dx, dy, dz, inside] = [0, 1, 2, 3].map(|k| load(&block[k * LANES..][..LANES]));
+        for [x, y, z, m] in &kept[..blocks] {
+            let [dx, dy, dz, inside] = [load(x), load(y), load(z), load(m)];
             let in_lo = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(inside)));
             let in_hi =
                 _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(inside)));
