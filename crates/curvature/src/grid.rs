@@ -22,6 +22,7 @@
 //! 2^−(Q+1) cells (Q is 15 at the default h ≤ R/10, i.e. 1.5e−5 h).
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::fit::{fit_plane, FittedPlane, Moments, PlaneFit};
 use crate::voxel::Level;
@@ -164,21 +165,32 @@ impl BallGrid {
         for i in 1..starts.len() {
             starts[i] += starts[i - 1];
         }
-        // Counting sort by row, then each row by x.
+        // The lattice points once, in parallel; then a counting sort by row, and each row
+        // sorted by x in parallel.
+        let snapped: Vec<[i32; 3]> = level.points.par_iter().map(|&p| lattice(p, step)).collect();
         let mut order = vec![(0i32, 0u32); level.cells.len()];
         let mut fill = starts.clone();
-        for (i, (&c, &p)) in level.cells.iter().zip(&level.points).enumerate() {
+        for (i, (&c, p)) in level.cells.iter().zip(&snapped).enumerate() {
             let slot = &mut fill[row_of(c)];
-            order[*slot as usize] = (lattice(p, step)[0], i as u32);
+            order[*slot as usize] = (p[0], i as u32);
             *slot += 1;
         }
+        let mut rows_of_order = Vec::new();
+        let mut rest = &mut order[..];
         for w in starts.windows(2) {
-            order[w[0] as usize..w[1] as usize].sort_unstable();
+            let (row, tail) = rest.split_at_mut((w[1] - w[0]) as usize);
+            if row.len() > 1 {
+                rows_of_order.push(row);
+            }
+            rest = tail;
         }
+        rows_of_order
+            .par_iter_mut()
+            .for_each(|row| row.sort_unstable());
         let n = order.len();
         let (mut xs, mut ys, mut zs) = (vec![0i32; n], vec![0i32; n], vec![0i32; n]);
         for (slot, &(_, i)) in order.iter().enumerate() {
-            let [x, y, z] = lattice(level.points[i as usize], step);
+            let [x, y, z] = snapped[i as usize];
             xs[slot] = x;
             ys[slot] = y;
             zs[slot] = z;
