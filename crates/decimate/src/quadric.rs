@@ -24,8 +24,10 @@ use glam::{DMat3, DVec3};
 /// a length, is between the two. Measured over seven scans of ../shared (face, mountain,
 /// nefertiti, armadillo, bunny, koala, camelhead; geometry only, pymeshlab's Hausdorff both
 /// ways, BENCHMARKS.md "Plane weights"): against area weighting it lowered the symmetric
-/// Hausdorff distance on all seven at 10 % of the triangles (by 7 to 53 %) and on six at 2 %,
-/// RMS within ±6 %; exponents 0.25 and 0.75 did worse than 0.5.
+/// Hausdorff distance on all seven at 10 % of the triangles (by 8 to 53 %) and on five at 2 %
+/// (mountain and koala rose by 43 %, still below pymeshlab's), RMS −10 % to +4 %; area^0.25
+/// and area^0.75 won fewer of these cases against pymeshlab than area^0.5. Over all 14 scans
+/// (default options) it took the cases no worse than pymeshlab from 20 of 28 to 25 of 28.
 pub(crate) fn triangle_weight(area: f64) -> f64 {
     area.sqrt()
 }
