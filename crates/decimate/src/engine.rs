@@ -597,11 +597,11 @@ impl<'m> Engine<'m> {
             }
         }
         let (pk, pr) = (self.pos[keep as usize], self.pos[remove as usize]);
-        let (p, at) = if ab && ba {
+        let (p, at, cost) = if ab && ba {
             let mid = 0.5 * (pk + pr);
             let reach = MAX_PLACEMENT_REACH * MAX_PLACEMENT_REACH * (pk - pr).length_squared();
             match full.minimizer() {
-                Some(p) if (p - mid).length_squared() <= reach => (p, At::New),
+                Some(p) if (p - mid).length_squared() <= reach => (p, At::New, full.eval(p)),
                 _ => [(pk, At::Keep), (pr, At::Remove), (mid, At::New)]
                     .into_iter()
                     .fold(None, |best: Option<(DVec3, At, f64)>, (p, at)| {
@@ -610,21 +610,21 @@ impl<'m> Engine<'m> {
                             Some(b) if b.2 <= c => Some(b),
                             _ => Some((p, at, c)),
                         }
-                    })
-                    .map(|(p, at, _)| (p, at))?,
+                    })?,
             }
         } else {
-            (pk, At::Keep)
+            (pk, At::Keep, full.eval(pk))
         };
-        let cost = full.eval(p);
         let priority = if self.lambda > 0.0 {
             let w = self.importance[a as usize].max(self.importance[b as usize]) as f64;
             cost * (1.0 + self.lambda * w)
         } else {
             cost
         };
+        // Without attributes, `full` is `geometric` and `cost` its value at `p` already.
+        let geometric_cost = if npairs == 0 { cost } else { geometric.eval(p) };
         let error_sq = if geometric.weight() > 0.0 {
-            geometric.eval(p) / geometric.weight()
+            geometric_cost / geometric.weight()
         } else {
             0.0
         };
@@ -650,9 +650,10 @@ impl<'m> Engine<'m> {
         if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
             return false;
         }
-        let q_old = quality(old[0], old[1], old[2]);
+        // `q_new >= min(q_old, floor)`: the old quality only matters below the floor.
+        let floor = self.min_quality.max(DEGENERATE_QUALITY);
         let q_new = quality(new[0], new[1], new[2]);
-        q_new >= q_old.min(self.min_quality.max(DEGENERATE_QUALITY))
+        q_new >= floor || q_new >= quality(old[0], old[1], old[2])
     }
 
     /// Checks `plan` against the current mesh and performs it. False when refused.
