@@ -309,8 +309,8 @@ pub(crate) fn voxelize(
     depths: &[u32],
     placement: PointPlacement,
 ) -> Vec<Level> {
-    // Blocks of triangles, in triangle order; each block's pieces sorted stably by cell, so
-    // that the pieces of one cell stay in triangle order.
+    // Blocks of triangles, in triangle order; each block's pieces sorted stably by bucket,
+    // so that the pieces of one cell stay in triangle order.
     const BLOCK: usize = 1024;
     let coarse = depths.iter().copied().min().unwrap_or(depth).min(4);
     let bucket_shift = 3 * (depth - coarse);
@@ -322,8 +322,8 @@ pub(crate) fn voxelize(
             for tri in block {
                 triangle_pieces(tri, depth, &mut stack, &mut cells);
             }
-            cells.sort_by_key(|p| p.0);
-            // bounds[b]..bounds[b + 1]: the pieces of bucket b.
+            // A stable counting sort by bucket: bounds[b]..bounds[b + 1] are the pieces of
+            // bucket b, in triangle order.
             let mut bounds = vec![0u32; buckets + 1];
             for p in &cells {
                 bounds[(p.0 >> bucket_shift) as usize + 1] += 1;
@@ -331,7 +331,14 @@ pub(crate) fn voxelize(
             for b in 1..bounds.len() {
                 bounds[b] += bounds[b - 1];
             }
-            (cells, bounds)
+            let mut fill = bounds.clone();
+            let mut sorted = vec![(0u64, 0.0f64, DVec3::ZERO); cells.len()];
+            for p in &cells {
+                let slot = &mut fill[(p.0 >> bucket_shift) as usize];
+                sorted[*slot as usize] = *p;
+                *slot += 1;
+            }
+            (sorted, bounds)
         })
         .collect();
     let per_bucket: Vec<Vec<Level>> = (0..buckets)
