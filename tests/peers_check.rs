@@ -61,7 +61,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.00048,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -71,7 +71,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.00001,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -81,7 +81,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.00048,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -91,7 +91,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.00001,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -101,7 +101,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.00008,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -111,7 +111,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.0,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -121,7 +121,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.00008,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "cube",
@@ -131,7 +131,7 @@ const KNOWN_LOSSES: &[KnownLoss] = &[
         bounds: &["1.1 x best pymeshlab", "fast-simplification", "fast-simplification-border"],
         curvlod_percent: 0.0,
         bound_percent: 0.0,
-        reason: "flat faces: every peer leaves each vertex exactly on the cube's planes (distance 0); curvlod's placements sit up to about 5e-6 of the diagonal off them (f32 rounding of the optimal-placement solve on a rank-1 quadric?), a loss by the letter only",
+        reason: "flat faces: the peers measure 0 to 1e-7 of the diagonal, curvlod up to 5e-6. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); its triangles are not: QEM costs are all 0 on a flat face, the triangulation is arbitrary (15 % slivers, smallest angle 0.17°), and thin triangles across the cube's edges or the metric's rounding on them give the distance. A loss by the letter only",
     },
     KnownLoss {
         mesh: "open-sheet",
