@@ -77,6 +77,9 @@ pub(crate) struct Scratch {
 struct Segment {
     /// Row index along y.
     by: i64,
+    /// The lattice interval of that row along y.
+    y_lo: f64,
+    y_hi: f64,
     start: usize,
     end: usize,
 }
@@ -357,6 +360,8 @@ impl BallGrid {
                 s.cz.resize(padded, SENTINEL);
                 s.segments.push(Segment {
                     by,
+                    y_lo: (by << self.shift) as f64,
+                    y_hi: ((by + 1) << self.shift) as f64,
                     start: begin,
                     end: padded,
                 });
@@ -401,7 +406,8 @@ impl BallGrid {
                 if seg.by > y1 {
                     break;
                 }
-                let gy = self.gap(vy, vy, seg.by);
+                // `gap(vy, vy, by)` with the row's interval at hand.
+                let gy = (seg.y_lo - vy as f64).max(vy as f64 - seg.y_hi).max(0.0);
                 let rest = rest_z - gy * gy;
                 if rest < 0.0 {
                     continue;
