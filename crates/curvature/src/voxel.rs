@@ -223,7 +223,7 @@ fn triangle_pieces(
     let n = 1u32 << depth;
     let lo = tri[0].min(tri[1]).min(tri[2]);
     let hi = tri[0].max(tri[1]).max(tri[2]);
-    let cell_of = |x: f64| (x.floor().max(0.0) as u32).min(n - 1);
+    let cell_of = |x: f64| floor_u32(x).min(n - 1);
     let (a, b) = (
         [cell_of(lo.x), cell_of(lo.y), cell_of(lo.z)],
         [cell_of(hi.x), cell_of(hi.y), cell_of(hi.z)],
@@ -268,6 +268,26 @@ fn triangle_pieces(
     }
 }
 
+/// `x.floor().max(0.0) as u32`, for every `x` (NaN and the saturation included): the cast
+/// truncates toward zero and saturates, which is the floor from zero up. `f64::floor` is a
+/// library call in this build (no SSE4.1 outside the AVX2 kernels).
+#[inline(always)]
+fn floor_u32(x: f64) -> u32 {
+    x as u32
+}
+
+/// `x.ceil() as u32`, for every `x` (NaN and the saturation included), without the library
+/// call: the truncation, plus one where it fell below `x`.
+#[inline(always)]
+fn ceil_u32(x: f64) -> u32 {
+    let t = x as u32;
+    if (t as f64) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
 /// Cuts `poly` along the integer planes of `axis` and the following axes into finest cells.
 fn slice(poly: &Polygon, axis: usize, mut cell: [u32; 3], out: &mut Vec<(u64, f64, DVec3)>) {
     if poly.n < 3 {
@@ -281,7 +301,7 @@ fn slice(poly: &Polygon, axis: usize, mut cell: [u32; 3], out: &mut Vec<(u64, f6
         return;
     }
     let (lo, hi) = poly.range(axis);
-    let (first, last) = (lo.floor().max(0.0) as u32, (hi.ceil() as u32).max(1) - 1);
+    let (first, last) = (floor_u32(lo), ceil_u32(hi).max(1) - 1);
     if first >= last {
         cell[axis] = first;
         slice(poly, axis + 1, cell, out);
@@ -348,8 +368,22 @@ pub(crate) fn voxelize(
             for (cells, bounds) in &blocks {
                 pieces.extend_from_slice(&cells[bounds[b] as usize..bounds[b + 1] as usize]);
             }
-            pieces.sort_by_key(|p| p.0);
-            let finest = merge(pieces.iter().copied(), 0);
+            let finest = if bucket_shift <= 32 && pieces.len() <= u32::MAX as usize {
+                // The pieces in the order of a stable sort by code, by sorting keys instead of
+                // the 40-byte pieces: the code within the bucket above the piece's position
+                // (the keys are distinct, so any sort gives that order).
+                let low = (1u64 << bucket_shift) - 1;
+                let mut keys: Vec<u64> = pieces
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| ((p.0 & low) << 32) | i as u64)
+                    .collect();
+                keys.sort_unstable();
+                merge(keys.iter().map(|&k| pieces[(k & 0xffff_ffff) as usize]), 0)
+            } else {
+                pieces.sort_by_key(|p| p.0);
+                merge(pieces.iter().copied(), 0)
+            };
             depths
                 .iter()
                 .map(|&d| level(&finest, depth, d, placement))
@@ -415,6 +449,46 @@ fn level(finest: &[Piece], depth: u32, d: u32, placement: PointPlacement) -> Lev
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_and_ceil_without_the_library_calls_agree_with_them() {
+        let mut xs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            -0.5,
+            -1.0,
+            0.5,
+            1.0,
+            f64::MIN_POSITIVE,
+            1.0 - f64::EPSILON,
+            4294967295.0,
+            4294967295.5,
+            4294967296.0,
+            1e300,
+            -1e300,
+        ];
+        let mut s = 99u64;
+        for _ in 0..10_000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let x = (s >> 11) as f64 / (1u64 << 53) as f64 * 2100.0 - 50.0;
+            xs.extend([
+                x,
+                x.floor(),
+                x.ceil(),
+                x.floor().next_up(),
+                x.ceil().next_down(),
+            ]);
+        }
+        for x in xs {
+            assert_eq!(floor_u32(x), x.floor().max(0.0) as u32, "floor of {x}");
+            assert_eq!(ceil_u32(x), x.ceil() as u32, "ceil of {x}");
+        }
+    }
 
     #[test]
     fn morton_round_trips() {
