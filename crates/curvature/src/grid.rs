@@ -317,6 +317,10 @@ impl BallGrid {
     /// `floor(vx − √rest) ≤ x ≤ ceil(vx + √rest)`. Gaps from the box are at most the gaps from
     /// any vertex in it, and every rounded operation here is monotone, so the box's rows and
     /// chords contain each vertex's: the group's candidates are a superset.
+    ///
+    /// Inlined, so that under [`BallGrid::sample_block_avx2`] the floors and ceilings are
+    /// instructions rather than library calls.
+    #[inline(always)]
     fn gather_group(&self, lo: [i32; 3], hi: [i32; 3], s: &mut Scratch) {
         let r = self.radius;
         let (z0, z1) = (self.row(lo[2] as f64 - r), self.row(hi[2] as f64 + r));
