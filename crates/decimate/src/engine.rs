@@ -147,6 +147,9 @@ struct Engine<'m> {
 /// Reused buffers.
 #[derive(Default)]
 struct Scratch {
+    /// Per position: equal to `stamp` when marked in the current check.
+    mark: Vec<u32>,
+    stamp: u32,
     /// `(neighbour, triangle)` for every triangle edge at a vertex.
     around: Vec<(u32, u32)>,
     faces_r: Vec<u32>,
@@ -274,7 +277,10 @@ impl<'m> Engine<'m> {
             largest_error_sq: 0.0,
             collapses: 0,
             refusals: Refusals::default(),
-            scratch: Scratch::default(),
+            scratch: Scratch {
+                mark: vec![0; n],
+                ..Scratch::default()
+            },
             attr_buf: Vec::new(),
             has_border: false,
             pos,
@@ -722,8 +728,18 @@ impl<'m> Engine<'m> {
                 s.nbr_k.extend(t.iter().filter(|&&x| x != k));
             }
         }
+        // Linear in the two fans (flat CAD regions grow fans of hundreds of triangles): mark
+        // the kept vertex's neighbours, then look the removed vertex's up.
+        s.stamp = s.stamp.wrapping_add(1);
+        if s.stamp == 0 {
+            s.mark.fill(0);
+            s.stamp = 1;
+        }
+        for &x in &s.nbr_k {
+            s.mark[x as usize] = s.stamp;
+        }
         for &x in &s.nbr_r {
-            if !apexes.contains(&x) && s.nbr_k.contains(&x) {
+            if !apexes.contains(&x) && s.mark[x as usize] == s.stamp {
                 return Err(Refusal::Invalid);
             }
         }
