@@ -364,7 +364,11 @@ pub(crate) fn voxelize(
     let per_bucket: Vec<Vec<Level>> = (0..buckets)
         .into_par_iter()
         .map(|b| {
-            let mut pieces: Vec<Piece> = Vec::new();
+            let size = blocks
+                .iter()
+                .map(|(_, bounds)| (bounds[b + 1] - bounds[b]) as usize)
+                .sum();
+            let mut pieces: Vec<Piece> = Vec::with_capacity(size);
             for (cells, bounds) in &blocks {
                 pieces.extend_from_slice(&cells[bounds[b] as usize..bounds[b + 1] as usize]);
             }
