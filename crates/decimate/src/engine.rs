@@ -1111,10 +1111,14 @@ impl<'m> Engine<'m> {
                         report(self.live);
                     }
                 } else {
-                    // Refused: out of the queue until one of its vertices changes.
+                    // Refused: out of the queue until one of its vertices changes. Only an end
+                    // that held this edge as its cheapest needs a new one.
                     self.set_edge_key(a, b, NO_EDGE);
-                    self.queue.set(a, self.cheapest_edge(a));
-                    self.queue.set(b, self.cheapest_edge(b));
+                    for v in [a, b] {
+                        if self.queue.edge_of(v).is_some_and(|e| (e.1, e.2) == (a, b)) {
+                            self.queue.set(v, self.cheapest_edge(v));
+                        }
+                    }
                 }
             }
             // Another pass can only help when validity checks refused something and more
