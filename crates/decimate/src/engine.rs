@@ -38,6 +38,19 @@ const NO_EDGE: u32 = u32::MAX;
 /// reach the apex of a cone or the corner of a box from a nearby edge.
 const MAX_PLACEMENT_REACH: f64 = 2.0;
 
+/// Every collapse costs at least as much as if the merged vertex sat `√TIE_BREAK` (3e-5) edge
+/// lengths off all of its planes: `TIE_BREAK · weight · edge²` is added to the quadric cost. It
+/// decides between collapses that cost nothing — on a flat region every one does — in favour of
+/// the shorter edge. With exact ties broken by vertex index instead, a flat region collapses
+/// into a star around one vertex: the built-in blob's flat bottom grew a vertex of valence 57,
+/// every collapse into it re-costed all its edges and failed the flip checks of its slivers
+/// (85 815 refusals for 9 216 collapses, 0.21 s at ratio 0.1); with this term 0.04 s, slivers
+/// 2.3 % → 1.1 %. 1e-6 (a thousandth of an edge) cut slivers further but moved curved
+/// regions' order enough to change the peers check; 1e-9 sits, for an edge of 1/300 of the
+/// diagonal, 100× above the rounding of a quadric's value (~1e-16 of its weight) and far below
+/// real errors.
+const TIE_BREAK: f64 = 1e-9;
+
 /// A triangle quality (see [`quality`]) below this counts as zero area: an aspect ratio of about
 /// a million, which no collapse may create (it may keep one the input already had).
 const DEGENERATE_QUALITY: f64 = 1e-6;
@@ -621,14 +634,15 @@ impl<'m> Engine<'m> {
         } else {
             (pk, At::Keep, full.eval(pk))
         };
+        // Without attributes, `full` is `geometric` and `cost` its value at `p` already.
+        let geometric_cost = if npairs == 0 { cost } else { geometric.eval(p) };
+        let cost = cost + TIE_BREAK * geometric.weight() * (pk - pr).length_squared();
         let priority = if self.lambda > 0.0 {
             let w = self.importance[a as usize].max(self.importance[b as usize]) as f64;
             cost * (1.0 + self.lambda * w)
         } else {
             cost
         };
-        // Without attributes, `full` is `geometric` and `cost` its value at `p` already.
-        let geometric_cost = if npairs == 0 { cost } else { geometric.eval(p) };
         let error_sq = if geometric.weight() > 0.0 {
             geometric_cost / geometric.weight()
         } else {
