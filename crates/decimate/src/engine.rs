@@ -359,9 +359,10 @@ impl<'m> Engine<'m> {
             .collect();
     }
 
-    /// Vertex `v`'s initial quadric: the planes of its triangles, area-weighted, and the
-    /// perpendicular planes of its boundary edges. The sum runs over the triangles in order and,
-    /// within one, over its plane then its edges, whatever the thread count.
+    /// Vertex `v`'s initial quadric: the planes of its triangles (weighted by
+    /// [`triangle_weight`]) and the perpendicular planes of its boundary edges. The sum runs over
+    /// the triangles in order and, within one, over its plane then its edges, whatever the thread
+    /// count.
     fn vertex_quadric(&self, v: u32, boundary_weight: f64) -> Quadric {
         let mut sum = Quadric::default();
         for &f in self.faces(v) {

@@ -40,7 +40,8 @@ pub(crate) fn boundary_edge_weight(length: f64) -> f64 {
 }
 
 /// `Q(p) = pᵀ A p + 2 bᵀ p + c`, with `A` symmetric (stored as its upper triangle), plus the
-/// total weight `w` (area) that went into it, so that `Q(p) / w` is a mean squared distance.
+/// total weight `w` that went into it (see [`triangle_weight`]), so that `Q(p) / w` is a mean
+/// squared distance.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct Quadric {
     /// `[xx, xy, xz, yy, yz, zz]`.
@@ -92,7 +93,7 @@ impl Quadric {
         self
     }
 
-    /// The total weight (area) accumulated.
+    /// The total weight accumulated (see [`triangle_weight`]).
     pub(crate) fn weight(&self) -> f64 {
         self.w
     }
