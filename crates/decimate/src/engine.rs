@@ -163,8 +163,8 @@ struct Scratch {
     /// Per position: equal to `stamp` when marked in the current check.
     mark: Vec<u32>,
     stamp: u32,
-    /// `(neighbour, triangle)` for every triangle edge at a vertex.
-    around: Vec<(u32, u32)>,
+    /// Every triangle edge at a vertex, see [`Engine::fan_edges`].
+    around: Vec<(u32, u32, u8)>,
     faces_r: Vec<u32>,
     faces_k: Vec<u32>,
     nbr_r: Vec<u32>,
@@ -197,6 +197,17 @@ fn quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     } else {
         0.0
     }
+}
+
+/// The queue key of a candidate collapse: its cost's bits, or [`NO_EDGE`] when there is none.
+fn key_of(plan: Option<&Plan>) -> u32 {
+    plan.map_or(NO_EDGE, |plan| cost_bits(plan.priority as f32))
+}
+
+/// The first two triangles of a run of [`Engine::fan_edges`] (one edge's triangles), as
+/// [`Engine::edge_faces`] gives them.
+fn run_faces(run: &[(u32, u32, u8)]) -> [u32; 2] {
+    [run[0].1, run.get(1).map_or(DEAD, |e| e.1)]
 }
 
 fn slot(t: &[u32; 3], v: u32) -> usize {
@@ -898,37 +909,14 @@ impl<'m> Engine<'m> {
         // and the kept vertex and its neighbours their new cheapest edges.
         self.queue.set(r, None);
         // Each neighbour with the kept vertex's triangles on their edge, found in one pass over
-        // those triangles (they are in cache): sorted by neighbour, then triangle.
-        s.around.clear();
-        for &f in self.faces(k) {
-            let t = self.tris[f as usize];
-            let sk = slot(&t, k);
-            s.around.push((t[(sk + 1) % 3], f));
-            s.around.push((t[(sk + 2) % 3], f));
-        }
-        s.around.sort_unstable();
+        // those triangles (they are in cache).
+        self.fan_edges(k, &mut s.around);
         let mut best_k: Option<(u32, u32, u32)> = None;
-        let mut i = 0;
-        while i < s.around.len() {
-            let x = s.around[i].0;
-            let mut j = i + 1;
-            while j < s.around.len() && s.around[j].0 == x {
-                j += 1;
-            }
-            let ef = [
-                s.around[i].1,
-                if j > i + 1 { s.around[i + 1].1 } else { DEAD },
-            ];
-            let key = self.cost_on(k, x, j - i, ef);
-            for &(_, f) in &s.around[i..j] {
-                let t = self.tris[f as usize];
-                let sk = slot(&t, k);
-                let e = if t[(sk + 1) % 3] == x {
-                    sk
-                } else {
-                    (sk + 2) % 3
-                };
-                self.edge_key[f as usize][e] = key;
+        for run in s.around.chunk_by(|a, b| a.0 == b.0) {
+            let x = run[0].0;
+            let key = self.cost_on(k, x, run.len(), run_faces(run));
+            for &(_, f, e) in run {
+                self.edge_key[f as usize][e as usize] = key;
             }
             let edge = (key, k.min(x), k.max(x));
             if key != NO_EDGE && best_k.is_none_or(|b| edge < b) {
@@ -951,7 +939,6 @@ impl<'m> Engine<'m> {
             if best != old {
                 self.queue.set(x, best);
             }
-            i = j;
         }
         self.queue.set(k, best_k);
     }
@@ -963,7 +950,20 @@ impl<'m> Engine<'m> {
         let mut buf = std::mem::take(&mut self.attr_buf);
         let plan = self.evaluate_on(lo, hi, count, ef, &mut buf);
         self.attr_buf = buf;
-        plan.map_or(NO_EDGE, |plan| cost_bits(plan.priority as f32))
+        key_of(plan.as_ref())
+    }
+
+    /// Every triangle edge at `v`, as `(other end, triangle, edge slot)`, sorted: the triangles
+    /// on each edge of `v` are consecutive, smallest first (see [`run_faces`]).
+    fn fan_edges(&self, v: u32, out: &mut Vec<(u32, u32, u8)>) {
+        out.clear();
+        for &f in self.faces(v) {
+            let t = self.tris[f as usize];
+            let sv = slot(&t, v);
+            out.push((t[(sv + 1) % 3], f, sv as u8));
+            out.push((t[(sv + 2) % 3], f, ((sv + 2) % 3) as u8));
+        }
+        out.sort_unstable();
     }
 
     /// Writes `key` for edge `(v, x)` into every live triangle on it.
@@ -1060,28 +1060,14 @@ impl<'m> Engine<'m> {
                     if self.dead[v as usize] {
                         continue;
                     }
-                    around.clear();
-                    for &f in self.faces(v) {
-                        let t = self.tris[f as usize];
-                        let sv = slot(&t, v);
-                        around.push((t[(sv + 1) % 3], f, sv as u8));
-                        around.push((t[(sv + 2) % 3], f, ((sv + 2) % 3) as u8));
-                    }
-                    around.sort_unstable();
-                    let mut i = 0;
-                    while i < around.len() {
-                        let x = around[i].0;
-                        let mut j = i + 1;
-                        while j < around.len() && around[j].0 == x {
-                            j += 1;
-                        }
+                    self.fan_edges(v, &mut around);
+                    for run in around.chunk_by(|a, b| a.0 == b.0) {
+                        let x = run[0].0;
                         if x > v {
-                            let ef = [around[i].1, if j > i + 1 { around[i + 1].1 } else { DEAD }];
-                            let plan = self.evaluate_on(v, x, j - i, ef, &mut buf);
-                            let key = plan.map_or(NO_EDGE, |p| cost_bits(p.priority as f32));
-                            out.extend(around[i..j].iter().map(|&(_, f, e)| (f, e, key)));
+                            let plan = self.evaluate_on(v, x, run.len(), run_faces(run), &mut buf);
+                            let key = key_of(plan.as_ref());
+                            out.extend(run.iter().map(|&(_, f, e)| (f, e, key)));
                         }
-                        i = j;
                     }
                 }
                 out
