@@ -2,7 +2,7 @@
 //! `peers/decimate_bench.py` puts next to the peers'.
 //!
 //! ```text
-//! cargo run --release -p curvlod-decimate --example simplify_file -- IN RATIO [OUT.ply] [--repeat K] [--no-attributes]
+//! cargo run --release -p curvlod-decimate --example simplify_file -- IN RATIO [OUT.ply] [--repeat K] [--no-attributes] [--engine passes|greedy]
 //! ```
 //! "seconds" is the median over K runs of the `simplify` call alone (no reading or writing).
 //! `--no-attributes` simplifies the geometry only (normals, UVs and seams dropped), as the peers
@@ -10,7 +10,7 @@
 
 use std::time::Instant;
 
-use curvlod_decimate::{simplify, SimplifyOptions, Target};
+use curvlod_decimate::{simplify, Engine, SimplifyOptions, Target};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,7 +34,7 @@ fn main() {
             ratio.parse::<f32>().expect("RATIO is a number"),
         ),
         _ => {
-            eprintln!("usage: simplify_file IN RATIO [OUT.ply] [--repeat K] [--no-attributes]");
+            eprintln!("usage: simplify_file IN RATIO [OUT.ply] [--repeat K] [--no-attributes] [--engine passes|greedy]");
             std::process::exit(2);
         }
     };
@@ -43,6 +43,14 @@ fn main() {
     let options = SimplifyOptions {
         target: Target::Ratio(ratio),
         attributes: !args.iter().any(|a| a == "--no-attributes"),
+        engine: match flag("--engine").as_deref() {
+            None | Some("greedy") => Engine::Greedy,
+            Some("passes") => Engine::Passes,
+            Some(other) => {
+                eprintln!("unknown engine {other}: greedy or passes");
+                std::process::exit(2);
+            }
+        },
         ..SimplifyOptions::default()
     };
     let mut times = Vec::new();

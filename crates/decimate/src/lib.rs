@@ -25,12 +25,20 @@
 //! What this crate is not for: reading or writing files, computing curvature, measuring
 //! distances between meshes.
 
+mod adjacency;
 mod attributes;
+mod candidate;
+mod collapse;
 mod engine;
+mod greedy;
 mod kinds;
+mod passes;
 mod quadric;
 mod queue;
 mod record;
+mod setup;
+mod state;
+mod validity;
 
 pub use kinds::VertexKind;
 pub use record::{Collapse, CollapseRecord};
@@ -45,6 +53,22 @@ pub enum Target {
     Ratio(f32),
     /// An absolute triangle count.
     Triangles(usize),
+}
+
+/// Which collapse engine runs. Both apply the same quadrics, kind rules, validity checks,
+/// curvature weights and stop conditions, and record their collapses the same way; they differ
+/// in the order in which they take collapses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Engine {
+    /// Candidates costed in parallel and taken in passes, cheapest first, each pass skipping the
+    /// candidates next to a collapse it already made; every collapse is still exact and checked
+    /// on the current mesh. Several times faster than `Greedy`, with nearly its quality
+    /// (BENCHMARKS.md "Decimation").
+    Passes,
+    /// The exact greedy order: always the cheapest collapse of the whole mesh next, with the
+    /// kept vertex's edges re-costed after each one.
+    #[default]
+    Greedy,
 }
 
 /// Relative weights of attribute deviations against geometric deviation.
@@ -117,6 +141,8 @@ pub struct SimplifyOptions {
     /// Per-position importance `w ≥ 0` (for example from curvature), one per position of the
     /// mesh; required when `curvature_weight > 0`. Default: empty.
     pub importance: Vec<f32>,
+    /// The collapse engine. Default: [`Engine::default`].
+    pub engine: Engine,
 }
 
 impl Default for SimplifyOptions {
@@ -133,6 +159,7 @@ impl Default for SimplifyOptions {
             min_quality: 0.0,
             curvature_weight: 0.0,
             importance: Vec::new(),
+            engine: Engine::default(),
         }
     }
 }

@@ -1,0 +1,140 @@
+//! Performing a checked collapse on the shared state: the triangles on the edge retire, the
+//! removed vertex's other triangles (and their wedges) move to the kept vertex, the quadrics
+//! add up, the kept vertex and its wedges take their new position and attributes, and the
+//! collapse goes into the record. What an engine keeps on top of this (a queue, candidate
+//! lists) it updates itself afterwards.
+
+use crate::adjacency::{slot, DEAD};
+use crate::candidate::{At, Plan};
+use crate::quadric::optimal_attributes;
+use crate::state::State;
+use crate::validity::{Refusal, Scratch};
+
+impl State<'_> {
+    /// Checks `plan` on the current mesh and performs it; counts the refusal otherwise.
+    pub(crate) fn try_collapse(&mut self, plan: &Plan, s: &mut Scratch) -> bool {
+        match self.check(plan, s) {
+            Ok(()) => {
+                self.apply(plan, s);
+                true
+            }
+            Err(refusal) => {
+                self.count_refusal(refusal);
+                false
+            }
+        }
+    }
+
+    pub(crate) fn count_refusal(&mut self, refusal: Refusal) {
+        match refusal {
+            Refusal::Error => self.refusals.error += 1,
+            Refusal::Overshoot => self.refusals.overshoot += 1,
+            Refusal::Invalid => self.refusals.invalid += 1,
+        }
+    }
+
+    /// Performs `plan`, which [`State::check`] accepted with the same `s`.
+    pub(crate) fn apply(&mut self, plan: &Plan, s: &mut Scratch) {
+        let (r, k) = (plan.remove, plan.keep);
+        self.retire_edge_triangles(r, k, s);
+        self.repoint_triangles(plan, s);
+        // The kept vertex's list: its own survivors, then the removed vertex's. The triangles
+        // both lists shared were on the edge and are dead now.
+        let tris = &self.tris;
+        let survivors = s
+            .faces_k
+            .iter()
+            .chain(&s.faces_r)
+            .copied()
+            .filter(|&f| tris[f as usize][0] != DEAD);
+        self.lists.replace(k, survivors);
+        self.lists.clear(r);
+        let q = self.quadric[r as usize];
+        self.quadric[k as usize].add(&q);
+        self.pos[k as usize] = plan.p;
+        self.out_pos[k as usize] = match plan.at {
+            At::Keep => self.out_pos[k as usize],
+            At::Remove => self.out_pos[r as usize],
+            At::New => (plan.p * self.diagonal + self.origin).as_vec3(),
+        };
+        if !self.importance.is_empty() {
+            let w = self.importance[r as usize].max(self.importance[k as usize]);
+            self.importance[k as usize] = w;
+        }
+        self.merge_wedges(plan, s);
+        self.dead[r as usize] = true;
+        self.largest_error_sq = self.largest_error_sq.max(plan.error_sq);
+        self.record.push(
+            r,
+            k,
+            self.out_pos[k as usize],
+            self.live,
+            plan.error_sq.sqrt() as f32,
+        );
+        self.collapses += 1;
+    }
+
+    /// Retires the triangles on edge `(r, k)` and drops them from their apexes' lists.
+    fn retire_edge_triangles(&mut self, r: u32, k: u32, s: &Scratch) {
+        for &f in &s.faces_r {
+            let t = self.tris[f as usize];
+            if !t.contains(&k) {
+                continue;
+            }
+            for &x in &t {
+                if x != r && x != k {
+                    self.lists.remove(x, f);
+                }
+            }
+            self.tris[f as usize] = [DEAD; 3];
+            self.live -= 1;
+        }
+    }
+
+    /// Re-points the removed vertex's surviving triangles (and their wedges) at the kept one.
+    fn repoint_triangles(&mut self, plan: &Plan, s: &Scratch) {
+        let (r, k) = (plan.remove, plan.keep);
+        for &f in &s.faces_r {
+            let t = self.tris[f as usize];
+            if t[0] == DEAD {
+                continue;
+            }
+            let sr = slot(&t, r);
+            self.tris[f as usize][sr] = k;
+            if self.attr.is_some() {
+                let w = self.corners[f as usize][sr];
+                if let Some(p) = plan.pairs[..plan.npairs].iter().find(|p| p[0] == w) {
+                    self.corners[f as usize][sr] = p[1];
+                }
+            }
+        }
+    }
+
+    /// Adds each removed wedge's attribute quadric into its kept partner, gives the kept wedge
+    /// its optimal attributes at the new position, and records them.
+    fn merge_wedges(&mut self, plan: &Plan, s: &mut Scratch) {
+        let Some(attr) = &mut self.attr else {
+            return;
+        };
+        let st = attr.stride;
+        for &[wr, wk] in &plan.pairs[..plan.npairs] {
+            let (wr, wk) = (wr as usize, wk as usize);
+            for i in 0..st {
+                attr.quadrics[wk * st + i] += attr.quadrics[wr * st + i];
+            }
+            let q = &attr.quadrics[wk * st..(wk + 1) * st];
+            if optimal_attributes(q, plan.p, &mut s.values) {
+                for (o, v) in s.values_f32.iter_mut().zip(&s.values) {
+                    *o = *v as f32;
+                }
+                attr.layout.scatter(&mut attr.out, wk, &s.values_f32);
+            }
+            // What was written (normals renormalized) is what a replay writes.
+            attr.layout.gather(&attr.out, wk, &mut s.values);
+            for (o, v) in s.values_f32.iter_mut().zip(&s.values) {
+                *o = *v as f32;
+            }
+            self.record.push_pair(wr as u32, wk as u32, &s.values_f32);
+        }
+    }
+}

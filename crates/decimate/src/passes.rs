@@ -1,0 +1,233 @@
+//! The passes engine: candidate collapses are costed in parallel and sorted once, then taken in
+//! passes, cheapest first, each pass skipping every candidate that touches a vertex an earlier
+//! collapse of the same pass changed.
+//!
+//! Why that is nearly the greedy order (Wu and Kobbelt, *Fast Mesh Decimation by
+//! Multiple-Choice Techniques*, 2002, make the same argument for random choices): a candidate's
+//! plan depends only on its two ends (see [`crate::candidate`]); as long as neither has changed
+//! it is exactly what the greedy engine would compute now. Every collapse taken is therefore
+//! exact; what the passes give up is only the order between candidates whose costs the greedy
+//! engine would have interleaved with re-costed ones. Each pass is capped by an error limit
+//! (see [`LIMIT_FACTOR`]) so that it does not take collapses much costlier than the greedy
+//! order would have reached by the same triangle count.
+//!
+//! The validity checks run against the current mesh, collapse by collapse, so every pass keeps
+//! the greedy engine's guarantees (link condition, no flips, no zero-area faces).
+//!
+//! Between passes the candidate list is updated, not rebuilt: candidates whose ends did not
+//! change keep their place (the list stays sorted), the edges of every kept vertex are costed
+//! again in parallel, sorted and merged in. The order is a total order on `(cost bits, a, b)`,
+//! so the result does not depend on the thread count.
+
+use rayon::prelude::*;
+
+use crate::candidate::{run_faces, NO_EDGE};
+use crate::greedy::PROGRESS_EVERY;
+use crate::state::{Refusals, State};
+use crate::validity::{Refusal, Scratch};
+
+/// A pass stops at the first candidate costlier than this factor times the cost at the rank
+/// where the pass would reach its goal if every candidate before it were taken (and costlier
+/// than every collapse taken so far). meshoptimizer uses 1.5 with the same rank.
+const LIMIT_FACTOR: f32 = 1.5;
+
+/// A pass always goes on until it has removed this fraction of what is left to remove, limit
+/// or not: on meshes where most candidates are blocked by their neighbours, a pass stopped at
+/// the limit would remove almost nothing.
+const MIN_PASS_SHARE: usize = 6;
+
+/// When a full list of candidates has run out short of the target, the list is rebuilt from
+/// every edge and the passes go on: a candidate refused by a validity check leaves the list
+/// until one of its ends changes, yet a change next to it can make it valid. As in the greedy
+/// engine, rebuilding stops as soon as it brings no progress, and at this many lists.
+const MAX_SWEEPS: usize = 4;
+
+/// Vertices per parallel costing task.
+const CHUNK: usize = 1024;
+
+/// A candidate edge `(a, b)`, `a < b`, with its cost bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Candidate {
+    key: u32,
+    a: u32,
+    b: u32,
+}
+
+/// The passes engine's own state on top of the shared one.
+pub(crate) struct Passes {
+    /// Sorted by `(key, a, b)`.
+    candidates: Vec<Candidate>,
+    /// Per position, the last pass that changed it (collapsed it away or moved it).
+    changed: Vec<u32>,
+    pass: u32,
+    /// Kept vertices of the current pass.
+    kept: Vec<u32>,
+    /// The largest cost taken so far.
+    largest: u32,
+}
+
+impl Passes {
+    pub(crate) fn new(state: &State) -> Passes {
+        Passes {
+            candidates: Vec::new(),
+            changed: vec![0; state.pos.len()],
+            pass: 0,
+            kept: Vec::new(),
+            largest: 0,
+        }
+    }
+
+    /// Collapses until the target, the error bound or the candidates run out.
+    pub(crate) fn run(&mut self, st: &mut State, s: &mut Scratch, report: &mut dyn FnMut(usize)) {
+        for _ in 0..MAX_SWEEPS {
+            if st.reached() {
+                break;
+            }
+            self.candidates = cost_vertices(st, (0..st.pos.len() as u32).collect(), |v, x| v < x);
+            self.candidates.par_sort_unstable();
+            st.refusals = Refusals::default();
+            let before = st.collapses;
+            let mut reported = st.collapses;
+            while !st.reached() && !st.one_short_without_border() {
+                if self.pass(st, s) == 0 {
+                    break;
+                }
+                self.update(st);
+                if st.collapses - reported >= PROGRESS_EVERY {
+                    reported = st.collapses;
+                    report(st.live);
+                }
+            }
+            if st.collapses == before || st.refusals.invalid == 0 || st.live < st.target + 2 {
+                break;
+            }
+        }
+    }
+
+    /// One pass over the sorted candidates; returns the number of collapses. Taken and refused
+    /// candidates are marked with [`NO_EDGE`].
+    fn pass(&mut self, st: &mut State, s: &mut Scratch) -> usize {
+        self.pass += 1;
+        self.kept.clear();
+        let pass = self.pass;
+        let goal = st.live - st.target;
+        // Most collapses remove two triangles.
+        let mut goal_rank = goal / 2;
+        let limit = |rank: usize, c: &[Candidate]| {
+            c.get(rank).map_or(u32::MAX, |c| {
+                (f32::from_bits(c.key) * LIMIT_FACTOR).to_bits()
+            })
+        };
+        let mut cap = limit(goal_rank, &self.candidates);
+        let (start_live, start_collapses) = (st.live, st.collapses);
+        for i in 0..self.candidates.len() {
+            let c = self.candidates[i];
+            let removed = start_live - st.live;
+            if st.reached() || st.one_short_without_border() {
+                break;
+            }
+            if c.key > cap && c.key > self.largest && removed > goal / MIN_PASS_SHARE {
+                break;
+            }
+            if self.changed[c.a as usize] == pass || self.changed[c.b as usize] == pass {
+                continue;
+            }
+            self.candidates[i].key = NO_EDGE;
+            let mut buf = std::mem::take(&mut st.attr_buf);
+            let plan = st.evaluate(c.a, c.b, &mut buf);
+            st.attr_buf = buf;
+            let Some(plan) = plan else {
+                continue;
+            };
+            match st.check(&plan, s) {
+                Ok(()) => {
+                    st.apply(&plan, s);
+                    self.changed[plan.remove as usize] = pass;
+                    self.changed[plan.keep as usize] = pass;
+                    self.kept.push(plan.keep);
+                    self.largest = self.largest.max(c.key);
+                }
+                Err(refusal) => {
+                    st.count_refusal(refusal);
+                    if refusal == Refusal::Invalid {
+                        // A refused candidate does not count towards the goal's rank.
+                        goal_rank += 1;
+                        cap = limit(goal_rank, &self.candidates);
+                    }
+                }
+            }
+        }
+        st.collapses - start_collapses
+    }
+
+    /// After a pass: drops the candidates that were taken or refused or that touch a changed
+    /// vertex, costs the edges of every kept vertex again and merges them in.
+    fn update(&mut self, st: &State) {
+        let pass = self.pass;
+        let changed = &self.changed;
+        self.candidates.retain(|c| {
+            c.key != NO_EDGE && changed[c.a as usize] != pass && changed[c.b as usize] != pass
+        });
+        let kept = std::mem::take(&mut self.kept);
+        // An edge between two kept vertices is costed from its smaller end.
+        let mut fresh = cost_vertices(st, kept, |v, x| changed[x as usize] != pass || v < x);
+        fresh.par_sort_unstable();
+        self.candidates = merge(&self.candidates, &fresh);
+    }
+}
+
+/// The candidates of the edges at `vertices` (live ones) to every `x` with `emit(v, x)`, each
+/// costed once, in parallel; unsorted, in a deterministic order.
+fn cost_vertices(
+    st: &State,
+    vertices: Vec<u32>,
+    emit: impl Fn(u32, u32) -> bool + Sync,
+) -> Vec<Candidate> {
+    let lists: Vec<Vec<Candidate>> = vertices
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut buf = vec![0.0; st.attr_buf.len()];
+            let (mut around, mut out) = (Vec::new(), Vec::new());
+            for &v in chunk {
+                if st.dead[v as usize] {
+                    continue;
+                }
+                st.fan_edges(v, &mut around);
+                for run in around.chunk_by(|a, b| a.0 == b.0) {
+                    let x = run[0].0;
+                    if !emit(v, x) {
+                        continue;
+                    }
+                    let key = st.cost_on(v, x, run.len(), run_faces(run), &mut buf);
+                    if key != NO_EDGE {
+                        out.push(Candidate {
+                            key,
+                            a: v.min(x),
+                            b: v.max(x),
+                        });
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    lists.concat()
+}
+
+/// Merges two sorted lists.
+fn merge(a: &[Candidate], b: &[Candidate]) -> Vec<Candidate> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] <= b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+    out
+}

@@ -1,0 +1,212 @@
+//! Set-up of the shared state: vertex kinds, vertex quadrics and wedge attribute quadrics, each
+//! computed per vertex (or per triangle) independently and in parallel where it pays, so the
+//! result does not depend on the thread count.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::adjacency::{slot, DEAD};
+use crate::attributes::Layout;
+use crate::kinds::VertexKind;
+use crate::quadric::{
+    add_attribute_plane, attribute_gradients, attribute_stride, boundary_edge_weight,
+    triangle_weight, Quadric,
+};
+use crate::state::{AttributeState, State};
+use crate::validity::cross;
+use crate::SimplifyOptions;
+
+impl State<'_> {
+    /// Every vertex's quadric (in parallel, see [`State::vertex_quadric`]).
+    pub(crate) fn init_quadrics(&mut self, boundary_weight: f64) {
+        self.quadric = (0..self.pos.len() as u32)
+            .into_par_iter()
+            .map(|v| self.vertex_quadric(v, boundary_weight))
+            .collect();
+    }
+
+    /// Vertex `v`'s initial quadric: the planes of its triangles (weighted by
+    /// [`triangle_weight`]) and the perpendicular planes of its boundary edges. The sum runs over
+    /// the triangles in order and, within one, over its plane then its edges, whatever the thread
+    /// count.
+    fn vertex_quadric(&self, v: u32, boundary_weight: f64) -> Quadric {
+        let mut sum = Quadric::default();
+        for &f in self.faces(v) {
+            let t = self.tris[f as usize];
+            let [a, b, c] = t.map(|x| self.pos[x as usize]);
+            let n = cross(a, b, c);
+            let len = n.length();
+            if len <= 0.0 {
+                continue;
+            }
+            let unit = n / len;
+            sum.add(&Quadric::from_plane(
+                unit,
+                -unit.dot(a),
+                triangle_weight(0.5 * len),
+            ));
+            // Manifold and seam vertices have closed fans: no boundary edge to look for.
+            let interior = matches!(
+                self.kind[v as usize],
+                VertexKind::Manifold | VertexKind::Seam
+            );
+            if boundary_weight <= 0.0 || interior {
+                continue;
+            }
+            for k in 0..3 {
+                let (u, w) = (t[k], t[(k + 1) % 3]);
+                if (u != v && w != v) || self.edge_faces(u, w).0 != 1 {
+                    continue;
+                }
+                let (pu, pw) = (self.pos[u as usize], self.pos[w as usize]);
+                let edge = pw - pu;
+                let m = edge.cross(unit).normalize_or_zero();
+                if m == DVec3::ZERO {
+                    continue;
+                }
+                sum.add(&Quadric::from_plane(
+                    m,
+                    -m.dot(pu),
+                    boundary_weight * boundary_edge_weight(edge.length()),
+                ));
+            }
+        }
+        sum
+    }
+
+    pub(crate) fn classify_all(&mut self, o: &SimplifyOptions) {
+        self.kind = (0..self.pos.len() as u32)
+            .into_par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new(), Vec::new()),
+                |(around, parent, classes), v| {
+                    let k = self.classify(v, around, parent, classes);
+                    // Complex vertices on a boundary need no lock: they never move anyway.
+                    if o.lock_border && k == VertexKind::Border {
+                        VertexKind::Locked
+                    } else {
+                        k
+                    }
+                },
+            )
+            .collect();
+        for &v in &o.locked_vertices {
+            self.kind[v as usize] = VertexKind::Locked;
+        }
+        self.has_border = self.kind.contains(&VertexKind::Border);
+    }
+
+    fn classify(
+        &self,
+        v: u32,
+        around: &mut Vec<(u32, u32, bool)>,
+        parent: &mut Vec<u32>,
+        classes: &mut Vec<(u32, u32)>,
+    ) -> VertexKind {
+        let faces = self.faces(v);
+        if faces.is_empty() {
+            return VertexKind::Complex;
+        }
+        // For each incident triangle, its two edges at v: (other vertex, local face, v → other?).
+        around.clear();
+        for (i, &f) in faces.iter().enumerate() {
+            let t = self.tris[f as usize];
+            let s = slot(&t, v);
+            around.push((t[(s + 1) % 3], i as u32, true));
+            around.push((t[(s + 2) % 3], i as u32, false));
+        }
+        around.sort_unstable();
+        parent.clear();
+        parent.extend(0..faces.len() as u32);
+        fn root(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                x = p[x as usize];
+            }
+            x
+        }
+        let (mut border_edges, mut seam_edges, mut broken) = (0, 0, false);
+        let mut i = 0;
+        while i < around.len() {
+            let mut j = i + 1;
+            while j < around.len() && around[j].0 == around[i].0 {
+                j += 1;
+            }
+            match j - i {
+                1 => border_edges += 1,
+                2 => {
+                    let (f1, f2) = (around[i].1, around[i + 1].1);
+                    // Consistent orientation: one triangle runs v → x, the other x → v.
+                    broken |= around[i].2 == around[i + 1].2;
+                    let (r1, r2) = (root(parent, f1), root(parent, f2));
+                    parent[r1.max(r2) as usize] = r1.min(r2);
+                    if self.class(faces[f1 as usize], v) != self.class(faces[f2 as usize], v) {
+                        seam_edges += 1;
+                    }
+                }
+                _ => broken = true,
+            }
+            i = j;
+        }
+        let fans = (0..faces.len() as u32)
+            .filter(|&x| root(parent, x) == x)
+            .count();
+        if broken || fans != 1 {
+            return VertexKind::Complex;
+        }
+        classes.clear();
+        classes.extend(faces.iter().map(|&f| self.class(f, v)));
+        classes.sort_unstable();
+        classes.dedup();
+        match (border_edges, classes.len(), seam_edges) {
+            (0, 1, _) => VertexKind::Manifold,
+            (2, 1, _) => VertexKind::Border,
+            (0, 2, 2) => VertexKind::Seam,
+            _ => VertexKind::Complex,
+        }
+    }
+
+    pub(crate) fn init_attributes(&mut self, o: &SimplifyOptions) {
+        let attributes = self.mesh.attributes();
+        let layout = Layout::of(attributes);
+        let channels = layout.channels();
+        let stride = attribute_stride(channels);
+        let weights = layout.weights(&o.attribute_weights);
+        let mut quadrics = vec![0.0; stride * self.mesh.wedge_count()];
+        let mut values = vec![0.0; 3 * channels];
+        let (mut g, mut d) = (vec![DVec3::ZERO; channels], vec![0.0; channels]);
+        for f in 0..self.tris.len() {
+            let t = self.tris[f];
+            if t[0] == DEAD {
+                continue;
+            }
+            let p = t.map(|v| self.pos[v as usize]);
+            let area = 0.5 * cross(p[0], p[1], p[2]).length();
+            let c = self.corners[f];
+            for k in 0..3 {
+                layout.gather(
+                    attributes,
+                    c[k] as usize,
+                    &mut values[k * channels..(k + 1) * channels],
+                );
+            }
+            let (s0, rest) = values.split_at(channels);
+            let (s1, s2) = rest.split_at(channels);
+            if area <= 0.0 || !attribute_gradients(p, [s0, s1, s2], &mut g, &mut d) {
+                continue;
+            }
+            for &w in &c {
+                let q = &mut quadrics[w as usize * stride..(w as usize + 1) * stride];
+                add_attribute_plane(q, triangle_weight(area), &g, &d, &weights);
+            }
+        }
+        self.attr_buf = vec![0.0; stride];
+        self.attr = Some(AttributeState {
+            layout,
+            channels,
+            stride,
+            weights,
+            quadrics,
+            out: attributes.clone(),
+        });
+    }
+}

@@ -1,0 +1,248 @@
+//! The mesh being simplified, shared by both engines: positions, quadrics, vertex kinds,
+//! triangles with their wedges, the per-position triangle lists, attribute quadrics, the
+//! collapse record and the stop bookkeeping.
+//!
+//! Positions are moved to the unit-diagonal frame `(p − min) / diagonal` in f64, so that
+//! every error is already relative to the bounding-box diagonal and every tolerance is
+//! scale-free. Output positions are kept separately in f32 and only rewritten for vertices that
+//! move, so untouched vertices come out bit for bit.
+
+use curvlod_mesh::{Attributes, Mesh, Vec3};
+use glam::DVec3;
+
+use crate::adjacency::{slot, FaceLists, DEAD};
+use crate::attributes::{assemble, Layout};
+use crate::kinds::VertexKind;
+use crate::quadric::Quadric;
+use crate::record::CollapseRecord;
+use crate::{
+    target_triangles, DecimateError, Simplified, SimplifyOptions, SimplifyReport, StopReason,
+};
+
+/// Per-wedge attribute state.
+pub(crate) struct AttributeState {
+    pub(crate) layout: Layout,
+    pub(crate) channels: usize,
+    pub(crate) stride: usize,
+    pub(crate) weights: Vec<f64>,
+    pub(crate) quadrics: Vec<f64>,
+    /// The output attributes, updated as wedges change.
+    pub(crate) out: Attributes,
+}
+
+/// Why candidates were refused since the counts were last reset.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Refusals {
+    pub(crate) error: usize,
+    pub(crate) overshoot: usize,
+    pub(crate) invalid: usize,
+}
+
+/// The shared state (see the module doc).
+pub(crate) struct State<'m> {
+    pub(crate) mesh: &'m Mesh,
+    pub(crate) pos: Vec<DVec3>,
+    pub(crate) out_pos: Vec<Vec3>,
+    pub(crate) origin: DVec3,
+    pub(crate) diagonal: f64,
+    pub(crate) quadric: Vec<Quadric>,
+    pub(crate) kind: Vec<VertexKind>,
+    /// Per-position importance; empty when the curvature weight is 0.
+    pub(crate) importance: Vec<f32>,
+    pub(crate) lambda: f64,
+    pub(crate) dead: Vec<bool>,
+    pub(crate) tris: Vec<[u32; 3]>,
+    /// Per-triangle wedges; empty when attributes are ignored (wedges are positions).
+    pub(crate) corners: Vec<[u32; 3]>,
+    pub(crate) materials: &'m [u32],
+    pub(crate) lists: FaceLists,
+    pub(crate) attr: Option<AttributeState>,
+    pub(crate) live: usize,
+    pub(crate) target: usize,
+    pub(crate) max_error_sq: f64,
+    pub(crate) cos_max_turn: f64,
+    pub(crate) min_quality: f64,
+    pub(crate) record: CollapseRecord,
+    pub(crate) largest_error_sq: f64,
+    pub(crate) collapses: usize,
+    pub(crate) refusals: Refusals,
+    /// Room for one summed wedge attribute quadric (see [`crate::candidate`]).
+    pub(crate) attr_buf: Vec<f64>,
+    /// Whether any vertex is a movable border vertex (else no collapse removes one triangle).
+    pub(crate) has_border: bool,
+}
+
+impl<'m> State<'m> {
+    pub(crate) fn new(mesh: &'m Mesh, o: &SimplifyOptions) -> Self {
+        let n = mesh.vertex_count();
+        let (origin, diagonal) = match mesh.bounding_box() {
+            Some(b) if b.diagonal() > 0.0 && b.diagonal().is_finite() => {
+                (b.min.as_dvec3(), b.size().as_dvec3().length())
+            }
+            Some(b) => (b.min.as_dvec3(), 1.0),
+            None => (DVec3::ZERO, 1.0),
+        };
+        let pos: Vec<DVec3> = mesh
+            .positions()
+            .iter()
+            .map(|p| (p.as_dvec3() - origin) / diagonal)
+            .collect();
+        let mut tris = mesh.triangles().to_vec();
+        let mut live = 0;
+        for t in &mut tris {
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                *t = [DEAD; 3];
+            } else {
+                live += 1;
+            }
+        }
+        let use_attributes = o.attributes && !mesh.attributes().is_empty();
+        let corners = if use_attributes {
+            mesh.corners().to_vec()
+        } else {
+            Vec::new()
+        };
+        let lists = FaceLists::build(n, &tris);
+        let target = target_triangles(o.target, mesh.triangle_count());
+        let mut state = State {
+            mesh,
+            out_pos: mesh.positions().to_vec(),
+            origin,
+            diagonal,
+            // Both are filled in parallel below.
+            quadric: Vec::new(),
+            kind: Vec::new(),
+            importance: if o.curvature_weight > 0.0 {
+                o.importance.clone()
+            } else {
+                Vec::new()
+            },
+            lambda: o.curvature_weight as f64,
+            dead: vec![false; n],
+            tris,
+            corners,
+            materials: mesh.materials(),
+            lists,
+            attr: None,
+            live,
+            target,
+            max_error_sq: o
+                .max_error
+                .map_or(f64::INFINITY, |e| (e as f64) * (e as f64)),
+            cos_max_turn: (o.max_normal_change_degrees as f64).to_radians().cos(),
+            min_quality: o.min_quality as f64,
+            record: CollapseRecord::default(),
+            largest_error_sq: 0.0,
+            collapses: 0,
+            refusals: Refusals::default(),
+            attr_buf: Vec::new(),
+            has_border: false,
+            pos,
+        };
+        state.classify_all(o);
+        state.init_quadrics(o.boundary_weight as f64);
+        if use_attributes {
+            state.init_attributes(o);
+        }
+        let channels = state.attr.as_ref().map_or(0, |a| a.channels);
+        state.record = CollapseRecord::new(mesh.triangle_count(), use_attributes, channels);
+        state
+    }
+
+    /// The live triangles at `v`.
+    pub(crate) fn faces(&self, v: u32) -> &[u32] {
+        self.lists.faces(v)
+    }
+
+    /// The wedge at slot `s` of triangle `f` (the position itself without attributes).
+    pub(crate) fn wedge(&self, f: u32, s: usize) -> u32 {
+        if self.corners.is_empty() {
+            self.tris[f as usize][s]
+        } else {
+            self.corners[f as usize][s]
+        }
+    }
+
+    /// A corner's class: its wedge and its triangle's material. Two classes meeting at an edge
+    /// make a seam.
+    pub(crate) fn class(&self, f: u32, v: u32) -> (u32, u32) {
+        let s = slot(&self.tris[f as usize], v);
+        let m = self.materials.get(f as usize).copied().unwrap_or(0);
+        (self.wedge(f, s), m)
+    }
+
+    /// The number of live triangles on edge `(a, b)` and the two smallest of them, in order.
+    pub(crate) fn edge_faces(&self, a: u32, b: u32) -> (usize, [u32; 2]) {
+        let (x, y) = if self.lists.len(a) <= self.lists.len(b) {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        let mut out = [DEAD; 2];
+        let mut count = 0;
+        for &f in self.faces(x) {
+            if self.tris[f as usize].contains(&y) {
+                if f < out[0] {
+                    out = [f, out[0]];
+                } else if f < out[1] {
+                    out[1] = f;
+                }
+                count += 1;
+            }
+        }
+        (count, out)
+    }
+
+    /// Whether the run should stop because it reached the target.
+    pub(crate) fn reached(&self) -> bool {
+        self.live <= self.target
+    }
+
+    /// Whether one triangle is left to remove and no collapse can remove just one (only a
+    /// border collapse does). Counted as an overshoot refusal.
+    pub(crate) fn one_short_without_border(&mut self) -> bool {
+        let stuck = self.live == self.target + 1 && !self.has_border;
+        if stuck {
+            self.refusals.overshoot += 1;
+        }
+        stuck
+    }
+
+    /// The output mesh and the report.
+    pub(crate) fn finish(self) -> Result<Simplified, DecimateError> {
+        let stop = if self.live <= self.target {
+            StopReason::TargetReached
+        } else if self.refusals.error > 0 {
+            StopReason::ErrorBound
+        } else if self.refusals.overshoot > 0 {
+            StopReason::WouldOvershoot
+        } else {
+            StopReason::NothingCollapsible
+        };
+        let use_wedges = !self.corners.is_empty();
+        let faces = self
+            .tris
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| t[0] != DEAD)
+            .map(|(f, &t)| (f, t, if use_wedges { self.corners[f] } else { t }));
+        let mesh = assemble(
+            self.mesh,
+            &self.out_pos,
+            self.attr.as_ref().map(|a| &a.out),
+            faces,
+        )?;
+        Ok(Simplified {
+            report: SimplifyReport {
+                input_triangles: self.mesh.triangle_count(),
+                target_triangles: self.target,
+                triangles: mesh.triangle_count(),
+                collapses: self.collapses,
+                max_error: self.largest_error_sq.sqrt(),
+                stop,
+            },
+            mesh,
+            record: self.record,
+        })
+    }
+}
