@@ -17,7 +17,7 @@ pub(crate) fn run(
 ) -> Result<Simplified, DecimateError> {
     let mut st = State::new(mesh, options);
     let channels = st.attr.as_ref().map_or(0, |a| a.channels);
-    let mut s = Scratch::new(st.pos.len(), channels);
+    let mut s = Scratch::new(channels);
     let (input_triangles, target_triangles) = (mesh.triangle_count(), st.target);
     let mut report = |triangles| {
         progress(Progress {

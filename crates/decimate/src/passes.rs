@@ -26,9 +26,18 @@ use crate::greedy::PROGRESS_EVERY;
 use crate::state::{Refusals, State};
 use crate::validity::{Refusal, Scratch};
 
-/// A pass stops at the first candidate costlier than this factor times the cost at the rank
-/// where the pass would reach its goal if every candidate before it were taken (and costlier
-/// than every collapse taken so far). meshoptimizer uses 1.5 with the same rank.
+/// A pass stops at the first candidate costlier than [`LIMIT_FACTOR`] times the cost of the
+/// candidate at rank `goal / LIMIT_RANK` (`goal`: the triangles left to remove), and costlier
+/// than every collapse taken so far. meshoptimizer reads its limit at rank `goal / 2` (the
+/// collapses needed, at two triangles each); but a pass takes only about a third of the
+/// candidates it walks past (the others share a vertex with one taken before), so at that rank
+/// a pass reaches far costlier candidates than the greedy order would by the same count.
+/// Over 8 scans at 10 % and 2 % (BENCHMARKS.md "Decimation: the two engines"), rank `goal / 8`
+/// brought the median Hausdorff distance from +10 % over the greedy engine's to −8 %, RMS from
+/// +1.8 % to +0.7 %, for 10–20 % more time.
+const LIMIT_RANK: usize = 8;
+
+/// See [`LIMIT_RANK`]; meshoptimizer's factor.
 const LIMIT_FACTOR: f32 = 1.5;
 
 /// A pass always goes on until it has removed this fraction of what is left to remove, limit
@@ -64,6 +73,10 @@ pub(crate) struct Passes {
     kept: Vec<u32>,
     /// The largest cost taken so far.
     largest: u32,
+    /// Candidates refused in the current pass (indices).
+    dropped: Vec<usize>,
+    /// Per position, the last pass that selected a candidate at it.
+    locked: Vec<u32>,
 }
 
 impl Passes {
@@ -74,6 +87,8 @@ impl Passes {
             pass: 0,
             kept: Vec::new(),
             largest: 0,
+            dropped: Vec::new(),
+            locked: vec![0; state.pos.len()],
         }
     }
 
@@ -85,6 +100,7 @@ impl Passes {
             }
             self.candidates = cost_vertices(st, (0..st.pos.len() as u32).collect(), |v, x| v < x);
             self.candidates.par_sort_unstable();
+            self.dropped.clear();
             st.refusals = Refusals::default();
             let before = st.collapses;
             let mut reported = st.collapses;
@@ -104,75 +120,104 @@ impl Passes {
         }
     }
 
-    /// One pass over the sorted candidates; returns the number of collapses. Taken and refused
-    /// candidates are marked with [`NO_EDGE`].
+    /// One pass: [`Passes::select`] then [`Passes::commit`]. Returns the number of collapses;
+    /// refused candidates are listed in `dropped`.
     fn pass(&mut self, st: &mut State, s: &mut Scratch) -> usize {
         self.pass += 1;
         self.kept.clear();
+        let start_collapses = st.collapses;
+        let selected = self.select(st);
+        self.commit(st, s, &selected);
+        st.collapses - start_collapses
+    }
+
+    /// Walks the sorted candidates and takes every one whose ends no earlier one of this pass
+    /// took, until the taken ones would remove what is left to remove or the pass's limit
+    /// stops it (see [`LIMIT_FACTOR`], [`MIN_PASS_SHARE`]). Marks the taken ends locked.
+    fn select(&mut self, st: &State) -> Vec<usize> {
         let pass = self.pass;
         let goal = st.live - st.target;
-        // Most collapses remove two triangles.
-        let mut goal_rank = goal / 2;
-        let limit = |rank: usize, c: &[Candidate]| {
-            c.get(rank).map_or(u32::MAX, |c| {
+        // Most collapses remove two triangles, a border collapse one.
+        let cap = self
+            .candidates
+            .get(goal / LIMIT_RANK)
+            .map_or(u32::MAX, |c| {
                 (f32::from_bits(c.key) * LIMIT_FACTOR).to_bits()
-            })
-        };
-        let mut cap = limit(goal_rank, &self.candidates);
-        let (start_live, start_collapses) = (st.live, st.collapses);
-        for i in 0..self.candidates.len() {
-            let c = self.candidates[i];
-            let removed = start_live - st.live;
+            });
+        let mut selected = Vec::new();
+        let mut removing = 0;
+        for (i, c) in self.candidates.iter().enumerate() {
+            if removing >= goal {
+                break;
+            }
+            if c.key > cap && c.key > self.largest && removing > goal / MIN_PASS_SHARE {
+                break;
+            }
+            if self.locked[c.a as usize] == pass || self.locked[c.b as usize] == pass {
+                continue;
+            }
+            self.locked[c.a as usize] = pass;
+            self.locked[c.b as usize] = pass;
+            let border = [c.a, c.b].map(|v| st.kind[v as usize] == crate::VertexKind::Border);
+            removing += if border[0] && border[1] { 1 } else { 2 };
+            selected.push(i);
+        }
+        selected
+    }
+
+    /// Checks the selected collapses in order on the mesh as it is at that moment, and
+    /// performs those that pass.
+    fn commit(&mut self, st: &mut State, s: &mut Scratch, selected: &[usize]) {
+        let pass = self.pass;
+        for &i in selected {
             if st.reached() || st.one_short_without_border() {
                 break;
             }
-            if c.key > cap && c.key > self.largest && removed > goal / MIN_PASS_SHARE {
-                break;
-            }
-            if self.changed[c.a as usize] == pass || self.changed[c.b as usize] == pass {
-                continue;
-            }
-            self.candidates[i].key = NO_EDGE;
+            let c = self.candidates[i];
             let mut buf = std::mem::take(&mut st.attr_buf);
             let plan = st.evaluate(c.a, c.b, &mut buf);
             st.attr_buf = buf;
-            let Some(plan) = plan else {
-                continue;
+            let outcome = match &plan {
+                Some(plan) => st.check(plan, s),
+                None => Err(Refusal::Invalid),
             };
-            match st.check(&plan, s) {
-                Ok(()) => {
+            match (plan, outcome) {
+                (Some(plan), Ok(())) => {
                     st.apply(&plan, s);
                     self.changed[plan.remove as usize] = pass;
                     self.changed[plan.keep as usize] = pass;
                     self.kept.push(plan.keep);
                     self.largest = self.largest.max(c.key);
                 }
-                Err(refusal) => {
-                    st.count_refusal(refusal);
-                    if refusal == Refusal::Invalid {
-                        // A refused candidate does not count towards the goal's rank.
-                        goal_rank += 1;
-                        cap = limit(goal_rank, &self.candidates);
+                (plan, outcome) => {
+                    self.dropped.push(i);
+                    if plan.is_some() {
+                        st.count_refusal(outcome.err().unwrap_or(Refusal::Invalid));
                     }
                 }
             }
         }
-        st.collapses - start_collapses
     }
 
     /// After a pass: drops the candidates that were taken or refused or that touch a changed
     /// vertex, costs the edges of every kept vertex again and merges them in.
     fn update(&mut self, st: &State) {
         let pass = self.pass;
+        for &i in &self.dropped {
+            self.candidates[i].key = NO_EDGE;
+        }
+        self.dropped.clear();
         let changed = &self.changed;
-        self.candidates.retain(|c| {
+        let keep = |c: &&Candidate| {
             c.key != NO_EDGE && changed[c.a as usize] != pass && changed[c.b as usize] != pass
-        });
+        };
+        let kept_candidates: Vec<Candidate> =
+            self.candidates.par_iter().filter(keep).copied().collect();
         let kept = std::mem::take(&mut self.kept);
         // An edge between two kept vertices is costed from its smaller end.
         let mut fresh = cost_vertices(st, kept, |v, x| changed[x as usize] != pass || v < x);
         fresh.par_sort_unstable();
-        self.candidates = merge(&self.candidates, &fresh);
+        self.candidates = merge(&kept_candidates, &fresh);
     }
 }
 

@@ -35,17 +35,15 @@ pub(crate) struct Scratch {
     pub(crate) around: Vec<(u32, u32, u8)>,
     pub(crate) faces_r: Vec<u32>,
     pub(crate) faces_k: Vec<u32>,
-    pub(crate) nbr_r: Vec<u32>,
     pub(crate) nbr_k: Vec<u32>,
     pub(crate) values: Vec<f64>,
     pub(crate) values_f32: Vec<f32>,
 }
 
 impl Scratch {
-    /// Buffers for a mesh of `positions` positions and `channels` attribute channels.
-    pub(crate) fn new(positions: usize, channels: usize) -> Scratch {
+    /// Buffers for `channels` attribute channels (the mark array grows when first needed).
+    pub(crate) fn new(channels: usize) -> Scratch {
         Scratch {
-            mark: vec![0; positions],
             values: vec![0.0; channels],
             values_f32: vec![0.0; channels],
             ..Scratch::default()
@@ -57,16 +55,20 @@ pub(crate) fn cross(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     (b - a).cross(c - a)
 }
 
-/// `q = 2√3·|cross| / Σ edge² = 4√3·area / Σ edge²`: 1 for an equilateral triangle, 0 for a
-/// degenerate one.
-pub(crate) fn quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+/// `q = 2√3·|cross| / Σ edge² = 4√3·area / Σ edge²` of triangle `[a, b, c]` whose cross
+/// product has length `cross_length`: 1 for an equilateral triangle, 0 for a degenerate one.
+fn quality_of([a, b, c]: [DVec3; 3], cross_length: f64) -> f64 {
     let s = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
     if s > 0.0 {
-        2.0 * 3f64.sqrt() * cross(a, b, c).length() / s
+        2.0 * 3f64.sqrt() * cross_length / s
     } else {
         0.0
     }
 }
+
+/// Up to this many neighbour entries of the kept vertex, the link condition looks them up in a
+/// list (a few cache lines); beyond, in a per-position mark array.
+const MAX_LISTED_NEIGHBOURS: usize = 48;
 
 impl State<'_> {
     /// Whether moving `v` of live triangle `f` to `p` keeps the triangle acceptable.
@@ -75,14 +77,15 @@ impl State<'_> {
         let old = t.map(|x| self.pos[x as usize]);
         let new = t.map(|x| if x == v { p } else { self.pos[x as usize] });
         let (n_old, n_new) = (cross(old[0], old[1], old[2]), cross(new[0], new[1], new[2]));
-        let scale = (n_old.length_squared() * n_new.length_squared()).sqrt();
+        let (l_old, l_new) = (n_old.length_squared(), n_new.length_squared());
+        let scale = (l_old * l_new).sqrt();
         if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
             return false;
         }
         // `q_new >= min(q_old, floor)`: the old quality only matters below the floor.
         let floor = self.min_quality.max(DEGENERATE_QUALITY);
-        let q_new = quality(new[0], new[1], new[2]);
-        q_new >= floor || q_new >= quality(old[0], old[1], old[2])
+        let q_new = quality_of(new, l_new.sqrt());
+        q_new >= floor || q_new >= quality_of(old, l_old.sqrt())
     }
 
     /// Checks `plan` against the current mesh (see the module doc); `s` keeps the two ends'
@@ -93,11 +96,18 @@ impl State<'_> {
         s.faces_r.extend_from_slice(self.faces(r));
         s.faces_k.clear();
         s.faces_k.extend_from_slice(self.faces(k));
-        let shared = s
-            .faces_r
-            .iter()
-            .filter(|&&f| self.tris[f as usize].contains(&k))
-            .count();
+        // The triangles on the edge and their apexes.
+        let mut apex = [DEAD; 2];
+        let mut shared = 0;
+        for &f in &s.faces_r {
+            let t = self.tris[f as usize];
+            if t.contains(&k) {
+                if shared < 2 {
+                    apex[shared] = t[3 - slot(&t, r) - slot(&t, k)];
+                }
+                shared += 1;
+            }
+        }
         if shared == 0 {
             return Err(Refusal::Invalid);
         }
@@ -107,62 +117,57 @@ impl State<'_> {
         if plan.error_sq > self.max_error_sq {
             return Err(Refusal::Error);
         }
-        // The last triangles of a component stay.
-        if s.faces_r.len() + s.faces_k.len() == 2 * shared {
+        // The last triangles of a component stay; more than two triangles on the edge make it
+        // non-manifold.
+        if s.faces_r.len() + s.faces_k.len() == 2 * shared || shared > 2 {
             return Err(Refusal::Invalid);
         }
+        let apexes = &apex[..shared];
         // Link condition: the vertices adjacent to both ends are exactly the apexes of the
         // triangles on the edge (else a non-manifold edge or a pinched vertex would appear).
-        let mut apex = [DEAD; 2];
-        let mut napex = 0;
-        s.nbr_r.clear();
-        for &f in &s.faces_r {
-            let t = self.tris[f as usize];
-            if t.contains(&k) {
-                let x = t[3 - slot(&t, r) - slot(&t, k)];
-                if napex < 2 {
-                    apex[napex] = x;
-                }
-                napex += 1;
-            } else {
-                s.nbr_r.extend(t.iter().filter(|&&x| x != r));
-            }
-        }
-        if napex > 2 {
-            return Err(Refusal::Invalid);
-        }
-        let apexes = &apex[..napex];
+        // The kept vertex's other neighbours are listed (or, for the large fans of flat CAD
+        // regions, marked), then the removed vertex's are looked up.
         s.nbr_k.clear();
         for &f in &s.faces_k {
             let t = self.tris[f as usize];
             if !t.contains(&r) {
-                s.nbr_k.extend(t.iter().filter(|&&x| x != k));
+                let sk = slot(&t, k);
+                s.nbr_k.push(t[(sk + 1) % 3]);
+                s.nbr_k.push(t[(sk + 2) % 3]);
             }
         }
-        // Linear in the two fans (flat CAD regions grow fans of hundreds of triangles): mark
-        // the kept vertex's neighbours, then look the removed vertex's up.
-        s.stamp = s.stamp.wrapping_add(1);
-        if s.stamp == 0 {
-            s.mark.fill(0);
-            s.stamp = 1;
-        }
-        for &x in &s.nbr_k {
-            s.mark[x as usize] = s.stamp;
-        }
-        for &x in &s.nbr_r {
-            if !apexes.contains(&x) && s.mark[x as usize] == s.stamp {
-                return Err(Refusal::Invalid);
+        let marked = s.nbr_k.len() > MAX_LISTED_NEIGHBOURS;
+        if marked {
+            s.stamp = s.stamp.wrapping_add(1);
+            if s.stamp == 0 || s.mark.len() < self.pos.len() {
+                s.mark.clear();
+                s.mark.resize(self.pos.len(), 0);
+                s.stamp = 1;
+            }
+            for &x in &s.nbr_k {
+                s.mark[x as usize] = s.stamp;
             }
         }
+        let shared_neighbour = |x: u32, s: &Scratch| {
+            !apexes.contains(&x)
+                && if marked {
+                    s.mark[x as usize] == s.stamp
+                } else {
+                    s.nbr_k.contains(&x)
+                }
+        };
         for &f in &s.faces_r {
             let t = self.tris[f as usize];
             if t.contains(&k) {
                 continue;
             }
-            // A triangle (r, x, y) over both apexes becomes (k, x, y): refuse when that one
-            // exists already (a tetrahedron would fold into two coincident triangles).
             let sr = slot(&t, r);
             let (x, y) = (t[(sr + 1) % 3], t[(sr + 2) % 3]);
+            if shared_neighbour(x, s) || shared_neighbour(y, s) {
+                return Err(Refusal::Invalid);
+            }
+            // A triangle (r, x, y) over both apexes becomes (k, x, y): refuse when that one
+            // exists already (a tetrahedron would fold into two coincident triangles).
             if apexes.contains(&x)
                 && apexes.contains(&y)
                 && s.faces_k.iter().any(|&g| {
