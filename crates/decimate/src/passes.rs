@@ -23,25 +23,27 @@ use rayon::prelude::*;
 
 use crate::candidate::{run_faces, NO_EDGE};
 use crate::greedy::PROGRESS_EVERY;
+use crate::kinds::VertexKind;
 use crate::state::{Refusals, State};
 use crate::validity::{Refusal, Scratch};
 
 /// A pass stops at the first candidate costlier than [`LIMIT_FACTOR`] times the cost of the
-/// candidate at rank `goal / LIMIT_RANK` (`goal`: the triangles left to remove), and costlier
-/// than every collapse taken so far. meshoptimizer reads its limit at rank `goal / 2` (the
-/// collapses needed, at two triangles each); but a pass takes only about a third of the
-/// candidates it walks past (the others share a vertex with one taken before), so at that rank
-/// a pass reaches far costlier candidates than the greedy order would by the same count.
-/// Over 8 scans at 10 % and 2 % (BENCHMARKS.md "Decimation: the two engines"), rank `goal / 8`
-/// brought the median Hausdorff distance from +10 % over the greedy engine's to −8 %, RMS from
-/// +1.8 % to +0.7 %, for 10–20 % more time.
+/// candidate at rank `live / LIMIT_RANK` (`live`: the triangles left), and costlier than every
+/// collapse taken so far. meshoptimizer reads its limit at rank `goal / 2` (the collapses still
+/// needed, at two triangles each); but many candidates a pass walks past share a vertex with
+/// one it took before, so at that rank a pass reaches far costlier candidates than the greedy
+/// order would by the same count. Measured over 8 scans at 10 % and 2 % (BENCHMARKS.md
+/// "Decimation: the two engines"): a tighter rank brought the passes' median Hausdorff
+/// distance from +10 % over the greedy engine's to +2 %, RMS from +1.8 % to +0.7 %. The rank
+/// follows the live count, not the target, so that runs to different targets share their
+/// prefix.
 const LIMIT_RANK: usize = 8;
 
 /// See [`LIMIT_RANK`]; meshoptimizer's factor.
 const LIMIT_FACTOR: f32 = 1.5;
 
-/// A pass always goes on until it has removed this fraction of what is left to remove, limit
-/// or not: on meshes where most candidates are blocked by their neighbours, a pass stopped at
+/// A pass always goes on until it has selected collapses removing this fraction of the live
+/// triangles, limit or not: on meshes where most candidates are blocked by their neighbours, a pass stopped at
 /// the limit would remove almost nothing.
 const MIN_PASS_SHARE: usize = 6;
 
@@ -132,25 +134,24 @@ impl Passes {
     }
 
     /// Walks the sorted candidates and takes every one whose ends no earlier one of this pass
-    /// took, until the taken ones would remove what is left to remove or the pass's limit
-    /// stops it (see [`LIMIT_FACTOR`], [`MIN_PASS_SHARE`]). Marks the taken ends locked.
+    /// took, until the pass's limit stops it (see [`LIMIT_RANK`], [`MIN_PASS_SHARE`]). Marks
+    /// the taken ends locked. The target plays no part: [`Passes::commit`] stops there.
     fn select(&mut self, st: &State) -> Vec<usize> {
         let pass = self.pass;
-        let goal = st.live - st.target;
-        // Most collapses remove two triangles, a border collapse one.
+        // The limit and the pass's share depend on the mesh, not on the target, so that the
+        // run to a coarse target passes through the run to a finer one (the record's levels
+        // are direct runs).
+        let live = st.live;
         let cap = self
             .candidates
-            .get(goal / LIMIT_RANK)
+            .get(live / LIMIT_RANK)
             .map_or(u32::MAX, |c| {
                 (f32::from_bits(c.key) * LIMIT_FACTOR).to_bits()
             });
         let mut selected = Vec::new();
         let mut removing = 0;
         for (i, c) in self.candidates.iter().enumerate() {
-            if removing >= goal {
-                break;
-            }
-            if c.key > cap && c.key > self.largest && removing > goal / MIN_PASS_SHARE {
+            if c.key > cap && c.key > self.largest && removing > live / MIN_PASS_SHARE {
                 break;
             }
             if self.locked[c.a as usize] == pass || self.locked[c.b as usize] == pass {
@@ -158,7 +159,8 @@ impl Passes {
             }
             self.locked[c.a as usize] = pass;
             self.locked[c.b as usize] = pass;
-            let border = [c.a, c.b].map(|v| st.kind[v as usize] == crate::VertexKind::Border);
+            // Most collapses remove two triangles, a border collapse one.
+            let border = [c.a, c.b].map(|v| st.kind[v as usize] == VertexKind::Border);
             removing += if border[0] && border[1] { 1 } else { 2 };
             selected.push(i);
         }

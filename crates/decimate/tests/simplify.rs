@@ -1,13 +1,36 @@
 //! End-to-end properties of `simplify` on shapes generated in code.
 
-use curvlod_decimate::{simplify, SimplifyOptions, StopReason, Target};
+use std::cell::Cell;
+
+use curvlod_decimate::{simplify, Engine, SimplifyOptions, StopReason, Target};
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
+
+thread_local! {
+    /// The engine the options of this thread's test use (see [`each_engine`]).
+    static ENGINE: Cell<Engine> = const { Cell::new(Engine::Greedy) };
+}
+
+/// Runs `test` once with each engine: every property here holds for both.
+fn each_engine(test: impl Fn()) {
+    for engine in [Engine::Greedy, Engine::Passes] {
+        ENGINE.set(engine);
+        test();
+    }
+}
+
+/// The default options, with the engine of [`each_engine`].
+fn defaults() -> SimplifyOptions {
+    SimplifyOptions {
+        engine: ENGINE.get(),
+        ..SimplifyOptions::default()
+    }
+}
 
 fn to(n: usize) -> SimplifyOptions {
     SimplifyOptions {
         target: Target::Triangles(n),
-        ..SimplifyOptions::default()
+        ..defaults()
     }
 }
 
@@ -43,66 +66,76 @@ fn bumpy_sphere(subdivisions: u32, seed: u32) -> Mesh {
 
 #[test]
 fn a_closed_sphere_reaches_the_target_exactly_and_stays_a_closed_genus_0_manifold() {
-    let m = bumpy_sphere(4, 1);
-    let out = simplify(&m, &to(500)).unwrap();
-    assert_eq!(out.report.triangles, 500);
-    assert_eq!(out.report.stop, StopReason::TargetReached);
-    let r = out.mesh.topology_report();
-    assert!(r.watertight && r.genus == Some(0), "{r:?}");
-    assert!(faces_point_outward(&out.mesh));
-    assert!(out.report.max_error > 0.0 && out.report.max_error < 0.05);
+    each_engine(|| {
+        let m = bumpy_sphere(4, 1);
+        let out = simplify(&m, &to(500)).unwrap();
+        assert_eq!(out.report.triangles, 500);
+        assert_eq!(out.report.stop, StopReason::TargetReached);
+        let r = out.mesh.topology_report();
+        assert!(r.watertight && r.genus == Some(0), "{r:?}");
+        assert!(faces_point_outward(&out.mesh));
+        assert!(out.report.max_error > 0.0 && out.report.max_error < 0.05);
+    });
 }
 
 #[test]
 fn a_torus_keeps_its_genus() {
-    let m = shapes::torus(1.0, 0.3, 48, 24);
-    let out = simplify(&m, &to(120)).unwrap();
-    let r = out.mesh.topology_report();
-    assert!(r.watertight, "{r:?}");
-    assert_eq!(r.genus, Some(1));
-    assert_eq!(out.report.triangles, 120);
+    each_engine(|| {
+        let m = shapes::torus(1.0, 0.3, 48, 24);
+        let out = simplify(&m, &to(120)).unwrap();
+        let r = out.mesh.topology_report();
+        assert!(r.watertight, "{r:?}");
+        assert_eq!(r.genus, Some(1));
+        assert_eq!(out.report.triangles, 120);
+    });
 }
 
 #[test]
 fn an_odd_target_on_a_closed_mesh_stops_one_above_and_says_why() {
-    let m = bumpy_sphere(3, 2);
-    let out = simplify(&m, &to(301)).unwrap();
-    assert_eq!(out.report.triangles, 302);
-    assert_eq!(out.report.stop, StopReason::WouldOvershoot);
+    each_engine(|| {
+        let m = bumpy_sphere(3, 2);
+        let out = simplify(&m, &to(301)).unwrap();
+        assert_eq!(out.report.triangles, 302);
+        assert_eq!(out.report.stop, StopReason::WouldOvershoot);
+    });
 }
 
 #[test]
 fn a_flat_grid_decimates_to_two_triangles_on_its_plane() {
-    let m = shapes::grid(12, 9);
-    let out = simplify(&m, &to(2)).unwrap();
-    assert_eq!(out.report.triangles, 2);
-    let mut corners: Vec<[u32; 3]> = out
-        .mesh
-        .positions()
-        .iter()
-        .map(|p| p.to_array().map(f32::to_bits))
-        .collect();
-    corners.sort_unstable();
-    let mut expected: Vec<[u32; 3]> = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]
-        .iter()
-        .map(|&[x, y]| [x, y, 0f32].map(f32::to_bits))
-        .collect();
-    expected.sort_unstable();
-    assert_eq!(corners, expected);
-    // Zero up to rounding: the corners above are exact, and the reported error (a quadric
-    // evaluated as pᵀAp + 2bᵀp + c, which cancels to ~1e-8 of the diagonal) is below the
-    // resolution of f32 coordinates.
-    assert!(out.report.max_error < f32::EPSILON as f64);
+    each_engine(|| {
+        let m = shapes::grid(12, 9);
+        let out = simplify(&m, &to(2)).unwrap();
+        assert_eq!(out.report.triangles, 2);
+        let mut corners: Vec<[u32; 3]> = out
+            .mesh
+            .positions()
+            .iter()
+            .map(|p| p.to_array().map(f32::to_bits))
+            .collect();
+        corners.sort_unstable();
+        let mut expected: Vec<[u32; 3]> = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]
+            .iter()
+            .map(|&[x, y]| [x, y, 0f32].map(f32::to_bits))
+            .collect();
+        expected.sort_unstable();
+        assert_eq!(corners, expected);
+        // Zero up to rounding: the corners above are exact, and the reported error (a quadric
+        // evaluated as pᵀAp + 2bᵀp + c, which cancels to ~1e-8 of the diagonal) is below the
+        // resolution of f32 coordinates.
+        assert!(out.report.max_error < f32::EPSILON as f64);
+    });
 }
 
 #[test]
 fn an_intermediate_flat_level_never_leaves_the_plane_or_flips() {
-    let m = shapes::grid(20, 20);
-    let out = simplify(&m, &to(60)).unwrap();
-    assert_eq!(out.report.triangles, 60);
-    assert!(out.mesh.positions().iter().all(|p| p.z == 0.0));
-    assert!((0..60).all(|t| out.mesh.face_cross(t).z > 0.0));
-    assert!((out.mesh.area() - 1.0).abs() < 1e-6, "the outline moved");
+    each_engine(|| {
+        let m = shapes::grid(20, 20);
+        let out = simplify(&m, &to(60)).unwrap();
+        assert_eq!(out.report.triangles, 60);
+        assert!(out.mesh.positions().iter().all(|p| p.z == 0.0));
+        assert!((0..60).all(|t| out.mesh.face_cross(t).z > 0.0));
+        assert!((out.mesh.area() - 1.0).abs() < 1e-6, "the outline moved");
+    });
 }
 
 /// A grid with a few squares cut out: an outer border and holes.
@@ -131,42 +164,46 @@ fn grid_with_holes() -> Mesh {
 
 #[test]
 fn lock_border_keeps_every_boundary_vertex() {
-    let m = grid_with_holes();
-    let before = m.topology();
-    let boundary: Vec<Vec3> = before
-        .edges
-        .iter()
-        .filter(|e| e.faces.len() == 1)
-        .flat_map(|e| e.v)
-        .map(|v| m.positions()[v as usize])
-        .collect();
-    let out = simplify(
-        &m,
-        &SimplifyOptions {
-            lock_border: true,
-            ..to(150)
-        },
-    )
-    .unwrap();
-    for p in &boundary {
-        assert!(
-            out.mesh.positions().contains(p),
-            "boundary vertex {p} is gone"
-        );
-    }
-    assert!(out.report.triangles < m.triangle_count() / 2);
-    assert!(is_manifold(&out.mesh));
+    each_engine(|| {
+        let m = grid_with_holes();
+        let before = m.topology();
+        let boundary: Vec<Vec3> = before
+            .edges
+            .iter()
+            .filter(|e| e.faces.len() == 1)
+            .flat_map(|e| e.v)
+            .map(|v| m.positions()[v as usize])
+            .collect();
+        let out = simplify(
+            &m,
+            &SimplifyOptions {
+                lock_border: true,
+                ..to(150)
+            },
+        )
+        .unwrap();
+        for p in &boundary {
+            assert!(
+                out.mesh.positions().contains(p),
+                "boundary vertex {p} is gone"
+            );
+        }
+        assert!(out.report.triangles < m.triangle_count() / 2);
+        assert!(is_manifold(&out.mesh));
+    });
 }
 
 #[test]
 fn holes_stay_open_without_locking() {
-    let m = grid_with_holes();
-    let loops = m.topology_report().boundary_loops;
-    let out = simplify(&m, &to(100)).unwrap();
-    let r = out.mesh.topology_report();
-    assert_eq!(r.boundary_loops, loops);
-    assert!(is_manifold(&out.mesh));
-    assert_eq!(out.report.triangles, 100);
+    each_engine(|| {
+        let m = grid_with_holes();
+        let loops = m.topology_report().boundary_loops;
+        let out = simplify(&m, &to(100)).unwrap();
+        let r = out.mesh.topology_report();
+        assert_eq!(r.boundary_loops, loops);
+        assert!(is_manifold(&out.mesh));
+        assert_eq!(out.report.triangles, 100);
+    });
 }
 
 /// A cube whose six faces are separate UV charts (chart `i` has u in `[i, i + 1]`): every cube
@@ -205,198 +242,218 @@ fn cube_with_uv_seams(n: usize) -> Mesh {
 
 #[test]
 fn uv_seams_stay_seams_and_charts_do_not_mix() {
-    let m = cube_with_uv_seams(6);
-    assert!(m.topology_report().watertight);
-    let out = simplify(&m, &to(12)).unwrap();
-    let o = &out.mesh;
-    assert!(o.topology_report().watertight);
-    assert_eq!(out.report.triangles, 12, "{:?}", out.report);
-    let uv = &o.attributes().uvs[0];
-    for c in o.corners() {
-        let charts = c.map(|w| uv[w as usize].x.floor() as i32);
-        assert!(
-            charts[0] == charts[1] && charts[1] == charts[2],
-            "{charts:?}"
-        );
-    }
-    // Each chart keeps its square: every wedge still sits on its chart's UV frame.
-    for (w, &p) in o.wedge_positions().iter().enumerate() {
-        let p = o.positions()[p as usize];
-        assert!(p.abs().max_element() > 0.499, "{p} left the cube's surface");
-        assert!((0.04..=0.96).contains(&uv[w].y), "{}", uv[w]);
-    }
-    // 8 corners, each with three wedges (three charts).
-    assert_eq!(o.vertex_count(), 8);
-    assert_eq!(o.wedge_count(), 24);
+    each_engine(|| {
+        let m = cube_with_uv_seams(6);
+        assert!(m.topology_report().watertight);
+        let out = simplify(&m, &to(12)).unwrap();
+        let o = &out.mesh;
+        assert!(o.topology_report().watertight);
+        assert_eq!(out.report.triangles, 12, "{:?}", out.report);
+        let uv = &o.attributes().uvs[0];
+        for c in o.corners() {
+            let charts = c.map(|w| uv[w as usize].x.floor() as i32);
+            assert!(
+                charts[0] == charts[1] && charts[1] == charts[2],
+                "{charts:?}"
+            );
+        }
+        // Each chart keeps its square: every wedge still sits on its chart's UV frame.
+        for (w, &p) in o.wedge_positions().iter().enumerate() {
+            let p = o.positions()[p as usize];
+            assert!(p.abs().max_element() > 0.499, "{p} left the cube's surface");
+            assert!((0.04..=0.96).contains(&uv[w].y), "{}", uv[w]);
+        }
+        // 8 corners, each with three wedges (three charts).
+        assert_eq!(o.vertex_count(), 8);
+        assert_eq!(o.wedge_count(), 24);
+    });
 }
 
 #[test]
 fn without_attributes_the_cube_collapses_across_its_charts() {
-    let m = cube_with_uv_seams(6);
-    let out = simplify(
-        &m,
-        &SimplifyOptions {
-            attributes: false,
-            ..to(12)
-        },
-    )
-    .unwrap();
-    assert!(out.mesh.attributes().is_empty());
-    assert_eq!(out.mesh.triangle_count(), 12);
+    each_engine(|| {
+        let m = cube_with_uv_seams(6);
+        let out = simplify(
+            &m,
+            &SimplifyOptions {
+                attributes: false,
+                ..to(12)
+            },
+        )
+        .unwrap();
+        assert!(out.mesh.attributes().is_empty());
+        assert_eq!(out.mesh.triangle_count(), 12);
+    });
 }
 
 #[test]
 fn normals_follow_the_surface() {
-    let s = bumpy_sphere(4, 3);
-    let mut b = MeshBuilder::new();
-    b.add_vertices(s.positions());
-    b.set_normals(s.vertex_normals());
-    for &t in s.triangles() {
-        b.add_triangle(t);
-    }
-    let m = b.build().unwrap();
-    let out = simplify(&m, &to(400)).unwrap();
-    let o = &out.mesh;
-    let normals = o.attributes().normals.as_ref().unwrap();
-    for (w, &p) in o.wedge_positions().iter().enumerate() {
-        let radial = o.positions()[p as usize].normalize();
-        assert!(normals[w].dot(radial) > 0.9);
-        assert!((normals[w].length() - 1.0).abs() < 1e-5);
-    }
+    each_engine(|| {
+        let s = bumpy_sphere(4, 3);
+        let mut b = MeshBuilder::new();
+        b.add_vertices(s.positions());
+        b.set_normals(s.vertex_normals());
+        for &t in s.triangles() {
+            b.add_triangle(t);
+        }
+        let m = b.build().unwrap();
+        let out = simplify(&m, &to(400)).unwrap();
+        let o = &out.mesh;
+        let normals = o.attributes().normals.as_ref().unwrap();
+        for (w, &p) in o.wedge_positions().iter().enumerate() {
+            let radial = o.positions()[p as usize].normalize();
+            assert!(normals[w].dot(radial) > 0.9);
+            assert!((normals[w].length() - 1.0).abs() < 1e-5);
+        }
+    });
 }
 
 #[test]
 fn the_same_input_gives_the_same_output() {
-    let m = bumpy_sphere(4, 4);
-    let a = simplify(&m, &to(700)).unwrap();
-    let b = simplify(&m, &to(700)).unwrap();
-    assert_eq!(a, b);
+    each_engine(|| {
+        let m = bumpy_sphere(4, 4);
+        let a = simplify(&m, &to(700)).unwrap();
+        let b = simplify(&m, &to(700)).unwrap();
+        assert_eq!(a, b);
+    });
 }
 
 #[test]
 fn zero_curvature_weight_is_plain_qem_exactly_and_a_positive_one_protects_important_vertices() {
-    let m = bumpy_sphere(4, 5);
-    let importance: Vec<f32> = m
-        .positions()
-        .iter()
-        .map(|p| if p.z > 0.0 { 1.0 } else { 0.0 })
-        .collect();
-    let plain = simplify(&m, &to(600)).unwrap();
-    let zero = simplify(
-        &m,
-        &SimplifyOptions {
-            importance: importance.clone(),
-            curvature_weight: 0.0,
-            ..to(600)
-        },
-    )
-    .unwrap();
-    assert_eq!(plain, zero);
-    let weighted = simplify(
-        &m,
-        &SimplifyOptions {
-            importance,
-            curvature_weight: 20.0,
-            ..to(600)
-        },
-    )
-    .unwrap();
-    let upper = |m: &Mesh| m.positions().iter().filter(|p| p.z > 0.0).count();
-    assert!(upper(&weighted.mesh) > upper(&plain.mesh) + 50);
+    each_engine(|| {
+        let m = bumpy_sphere(4, 5);
+        let importance: Vec<f32> = m
+            .positions()
+            .iter()
+            .map(|p| if p.z > 0.0 { 1.0 } else { 0.0 })
+            .collect();
+        let plain = simplify(&m, &to(600)).unwrap();
+        let zero = simplify(
+            &m,
+            &SimplifyOptions {
+                importance: importance.clone(),
+                curvature_weight: 0.0,
+                ..to(600)
+            },
+        )
+        .unwrap();
+        assert_eq!(plain, zero);
+        let weighted = simplify(
+            &m,
+            &SimplifyOptions {
+                importance,
+                curvature_weight: 20.0,
+                ..to(600)
+            },
+        )
+        .unwrap();
+        let upper = |m: &Mesh| m.positions().iter().filter(|p| p.z > 0.0).count();
+        assert!(upper(&weighted.mesh) > upper(&plain.mesh) + 50);
+    });
 }
 
 #[test]
 fn an_error_bound_stops_the_run_and_is_respected() {
-    let m = bumpy_sphere(4, 6);
-    let out = simplify(
-        &m,
-        &SimplifyOptions {
-            max_error: Some(0.002),
-            ..to(0)
-        },
-    )
-    .unwrap();
-    assert_eq!(out.report.stop, StopReason::ErrorBound);
-    assert!(out.report.max_error <= 0.002);
-    assert!(out.report.triangles < m.triangle_count() && out.report.triangles > 20);
-    assert!(out.record.collapses().iter().all(|c| c.error <= 0.002));
+    each_engine(|| {
+        let m = bumpy_sphere(4, 6);
+        let out = simplify(
+            &m,
+            &SimplifyOptions {
+                max_error: Some(0.002),
+                ..to(0)
+            },
+        )
+        .unwrap();
+        assert_eq!(out.report.stop, StopReason::ErrorBound);
+        assert!(out.report.max_error <= 0.002);
+        assert!(out.report.triangles < m.triangle_count() && out.report.triangles > 20);
+        assert!(out.record.collapses().iter().all(|c| c.error <= 0.002));
+    });
 }
 
 #[test]
 fn a_tetrahedron_cannot_collapse() {
-    let m = shapes::icosphere(1.0, 0);
-    let tet = Mesh::from_triangles(
-        vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
-        vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
-    )
-    .unwrap();
-    let out = simplify(&tet, &to(0)).unwrap();
-    assert_eq!(out.report.triangles, 4);
-    assert_eq!(out.report.stop, StopReason::NothingCollapsible);
-    let ico = simplify(&m, &to(0)).unwrap();
-    assert!(ico.mesh.topology_report().watertight);
-    assert!(ico.report.triangles >= 4);
+    each_engine(|| {
+        let m = shapes::icosphere(1.0, 0);
+        let tet = Mesh::from_triangles(
+            vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+            vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+        )
+        .unwrap();
+        let out = simplify(&tet, &to(0)).unwrap();
+        assert_eq!(out.report.triangles, 4);
+        assert_eq!(out.report.stop, StopReason::NothingCollapsible);
+        let ico = simplify(&m, &to(0)).unwrap();
+        assert!(ico.mesh.topology_report().watertight);
+        assert!(ico.report.triangles >= 4);
+    });
 }
 
 #[test]
 fn replaying_the_whole_record_gives_the_output_and_levels_come_from_one_run() {
-    let m = cube_with_uv_seams(8);
-    let out = simplify(&m, &to(24)).unwrap();
-    assert_eq!(
-        out.record.replay(&m, out.report.triangles).unwrap(),
-        out.mesh
-    );
-    let targets = [600, 100, 300];
-    let levels = out.record.levels(&m, &targets).unwrap();
-    for (level, &t) in levels.iter().zip(&targets) {
-        assert!(level.triangle_count() >= t && level.triangle_count() <= t + 1);
-        assert!(level.topology_report().watertight);
-    }
-    let direct = simplify(&m, &to(300)).unwrap();
-    assert_eq!(
-        levels[2], direct.mesh,
-        "a prefix of the run is the run to that target"
-    );
+    each_engine(|| {
+        let m = cube_with_uv_seams(8);
+        let out = simplify(&m, &to(24)).unwrap();
+        assert_eq!(
+            out.record.replay(&m, out.report.triangles).unwrap(),
+            out.mesh
+        );
+        let targets = [600, 100, 300];
+        let levels = out.record.levels(&m, &targets).unwrap();
+        for (level, &t) in levels.iter().zip(&targets) {
+            assert!(level.triangle_count() >= t && level.triangle_count() <= t + 1);
+            assert!(level.topology_report().watertight);
+        }
+        let direct = simplify(&m, &to(300)).unwrap();
+        assert_eq!(
+            levels[2], direct.mesh,
+            "a prefix of the run is the run to that target"
+        );
+    });
 }
 
 #[test]
 fn a_ratio_target_rounds_to_the_nearest_count() {
-    let m = bumpy_sphere(3, 7);
-    let out = simplify(
-        &m,
-        &SimplifyOptions {
-            target: Target::Ratio(0.25),
-            ..SimplifyOptions::default()
-        },
-    )
-    .unwrap();
-    assert_eq!(out.report.target_triangles, 320);
-    assert_eq!(out.report.triangles, 320);
+    each_engine(|| {
+        let m = bumpy_sphere(3, 7);
+        let out = simplify(
+            &m,
+            &SimplifyOptions {
+                target: Target::Ratio(0.25),
+                ..defaults()
+            },
+        )
+        .unwrap();
+        assert_eq!(out.report.target_triangles, 320);
+        assert_eq!(out.report.triangles, 320);
+    });
 }
 
 #[test]
 fn bad_options_are_errors() {
-    let m = shapes::icosphere(1.0, 1);
-    for o in [
-        SimplifyOptions {
-            target: Target::Ratio(1.5),
-            ..Default::default()
-        },
-        SimplifyOptions {
-            curvature_weight: 1.0,
-            ..Default::default()
-        },
-        SimplifyOptions {
-            locked_vertices: vec![1000],
-            ..Default::default()
-        },
-        SimplifyOptions {
-            max_error: Some(f32::NAN),
-            ..Default::default()
-        },
-    ] {
-        assert!(simplify(&m, &o).is_err());
-    }
+    each_engine(|| {
+        let m = shapes::icosphere(1.0, 1);
+        for o in [
+            SimplifyOptions {
+                target: Target::Ratio(1.5),
+                ..defaults()
+            },
+            SimplifyOptions {
+                curvature_weight: 1.0,
+                ..defaults()
+            },
+            SimplifyOptions {
+                locked_vertices: vec![1000],
+                ..defaults()
+            },
+            SimplifyOptions {
+                max_error: Some(f32::NAN),
+                ..defaults()
+            },
+        ] {
+            assert!(simplify(&m, &o).is_err());
+        }
+    });
 }
 
 proptest! {
@@ -425,7 +482,7 @@ proptest! {
         let triangles: Vec<[u32; 3]> = faces.iter().map(|&(a, b, c)| [(a % n) as u32, (b % n) as u32, (c % n) as u32]).collect();
         let m = Mesh::from_triangles(positions, triangles).unwrap();
         let before = m.topology_report();
-        let out = simplify(&m, &SimplifyOptions { target: Target::Ratio(ratio), ..Default::default() }).unwrap();
+        let out = simplify(&m, &SimplifyOptions { target: Target::Ratio(ratio), ..defaults() }).unwrap();
         let after = out.mesh.topology_report();
         prop_assert!(out.report.triangles <= m.triangle_count());
         prop_assert!(after.nonmanifold_edges <= before.nonmanifold_edges + before.duplicate_faces);
@@ -454,19 +511,80 @@ fn sphere_with_scaled_normals(length: impl Fn(usize) -> f32) -> Mesh {
 
 #[test]
 fn the_length_of_input_normals_does_not_change_the_geometric_error() {
-    let unit = simplify(&sphere_with_scaled_normals(|_| 1.0), &to(300)).unwrap();
-    let scaled = simplify(
-        &sphere_with_scaled_normals(|i| {
-            let h = (i as u32).wrapping_mul(2654435761) >> 8;
-            0.05 + 13.0 * (h as f32 / (1u32 << 24) as f32)
-        }),
-        &to(300),
-    )
-    .unwrap();
+    each_engine(|| {
+        let unit = simplify(&sphere_with_scaled_normals(|_| 1.0), &to(300)).unwrap();
+        let scaled = simplify(
+            &sphere_with_scaled_normals(|i| {
+                let h = (i as u32).wrapping_mul(2654435761) >> 8;
+                0.05 + 13.0 * (h as f32 / (1u32 << 24) as f32)
+            }),
+            &to(300),
+        )
+        .unwrap();
+        assert!(
+            scaled.report.max_error <= 1.1 * unit.report.max_error,
+            "unit normals: {}, scaled normals: {}",
+            unit.report.max_error,
+            scaled.report.max_error
+        );
+    });
+}
+
+/// Both engines give the same output, bit for bit, at 1, 2 and 4 threads (their set-up and
+/// costing run on rayon).
+#[test]
+fn the_output_does_not_depend_on_the_thread_count() {
+    let meshes = [bumpy_sphere(5, 9), cube_with_uv_seams(12)];
+    for engine in [Engine::Greedy, Engine::Passes] {
+        for m in &meshes {
+            let options = SimplifyOptions {
+                target: Target::Ratio(0.05),
+                engine,
+                ..SimplifyOptions::default()
+            };
+            let runs: Vec<_> = [1, 2, 4]
+                .into_iter()
+                .map(|threads| {
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap()
+                        .install(|| simplify(m, &options).unwrap())
+                })
+                .collect();
+            assert!(runs[0].report.collapses > 0);
+            assert_eq!(runs[0], runs[1], "{engine:?}: 1 and 2 threads");
+            assert_eq!(runs[0], runs[2], "{engine:?}: 1 and 4 threads");
+        }
+    }
+}
+
+/// The passes engine stays close to the greedy one: on a bumpy sphere at 5 %, its largest
+/// collapse error is within 1.5 times the greedy engine's.
+#[test]
+fn the_passes_engine_stays_close_to_the_greedy_order() {
+    let m = bumpy_sphere(5, 11);
+    let run = |engine| {
+        simplify(
+            &m,
+            &SimplifyOptions {
+                target: Target::Ratio(0.05),
+                engine,
+                ..SimplifyOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let (greedy, passes) = (run(Engine::Greedy), run(Engine::Passes));
+    assert_eq!(greedy.report.triangles, passes.report.triangles);
     assert!(
-        scaled.report.max_error <= 1.1 * unit.report.max_error,
-        "unit normals: {}, scaled normals: {}",
-        unit.report.max_error,
-        scaled.report.max_error
+        greedy.mesh != passes.mesh,
+        "the engines take different orders"
+    );
+    assert!(
+        passes.report.max_error <= 1.5 * greedy.report.max_error,
+        "passes {} greedy {}",
+        passes.report.max_error,
+        greedy.report.max_error
     );
 }
