@@ -48,6 +48,10 @@ pub struct Args {
     /// Radii in model units.
     #[arg(long)]
     pub absolute: bool,
+    /// The collapse engine: `passes` (fast, nearly greedy quality) or `greedy` (the exact
+    /// cheapest-first order).
+    #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
+    pub engine: super::EngineArg,
     /// Also run fast-simplification (with and without preserve_border) and pymeshlab's
     /// quadric edge collapse (default, quality and curvature-weighted settings).
     #[arg(long)]
@@ -106,6 +110,8 @@ pub struct Report {
     pub diagonal: f64,
     /// λ of the guided run.
     pub curvature_weight: f32,
+    /// The collapse engine of curvlod's runs.
+    pub engine: super::EngineArg,
     /// The control-sphere radii.
     pub radii: Vec<f64>,
     /// Whether the radii are in model units.
@@ -213,6 +219,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
                 } else {
                     Vec::new()
                 },
+                engine: args.engine.into(),
                 ..SimplifyOptions::default()
             };
             let start = Instant::now();
@@ -287,6 +294,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         triangles: mesh.triangle_count(),
         diagonal,
         curvature_weight: args.curvature_weight,
+        engine: args.engine,
         radii: args.radius.clone(),
         absolute: args.absolute,
         curvature_seconds,

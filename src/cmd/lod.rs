@@ -42,6 +42,10 @@ pub struct Args {
     pub max_errors: Option<Vec<f32>>,
     #[command(flatten)]
     pub curvature: CurvatureArgs,
+    /// The collapse engine: `passes` (fast, nearly greedy quality) or `greedy` (the exact
+    /// cheapest-first order).
+    #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
+    pub engine: super::EngineArg,
     /// Also write each level as its own GLB, OUT_LOD<k>.glb.
     #[arg(long)]
     pub split: bool,
@@ -65,6 +69,7 @@ struct Report<'a> {
     output: String,
     split: Vec<String>,
     curvature_weight: f32,
+    engine: super::EngineArg,
     radius: &'a [f64],
     seconds: f64,
     meshes: &'a [curvlod_lod::BundleReport],
@@ -98,6 +103,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         },
         simplify: curvlod_decimate::SimplifyOptions {
             curvature_weight: args.curvature.curvature_weight,
+            engine: args.engine.into(),
             ..Default::default()
         },
         metrics: MetricsOptions {
@@ -127,6 +133,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         output: args.output.display().to_string(),
         split,
         curvature_weight: args.curvature.curvature_weight,
+        engine: args.engine,
         radius: &args.curvature.radius,
         seconds,
         meshes: &made.reports,

@@ -12,3 +12,33 @@ pub struct Context {
     /// No progress bars or human-readable chatter.
     pub quiet: bool,
 }
+
+/// `--engine`: which collapse engine simplifies (see `curvlod_decimate::Engine`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EngineArg {
+    /// Candidates costed in parallel and taken in passes, each collapse still exact and
+    /// checked: several times faster, with nearly the greedy order's quality.
+    Passes,
+    /// The exact greedy order: always the cheapest collapse of the whole mesh next.
+    Greedy,
+}
+
+impl EngineArg {
+    /// The library's default engine.
+    pub fn default_engine() -> EngineArg {
+        match curvlod_decimate::Engine::default() {
+            curvlod_decimate::Engine::Passes => EngineArg::Passes,
+            curvlod_decimate::Engine::Greedy => EngineArg::Greedy,
+        }
+    }
+}
+
+impl From<EngineArg> for curvlod_decimate::Engine {
+    fn from(e: EngineArg) -> Self {
+        match e {
+            EngineArg::Passes => curvlod_decimate::Engine::Passes,
+            EngineArg::Greedy => curvlod_decimate::Engine::Greedy,
+        }
+    }
+}

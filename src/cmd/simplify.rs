@@ -55,6 +55,10 @@ pub struct Args {
     /// Ignore normals, UVs and colours (and write positions only).
     #[arg(long)]
     pub no_attributes: bool,
+    /// The collapse engine: `passes` (fast, nearly greedy quality) or `greedy` (the exact
+    /// cheapest-first order).
+    #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
+    pub engine: super::EngineArg,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -71,6 +75,7 @@ struct Report {
     collapses: usize,
     max_error: f64,
     stop: String,
+    engine: super::EngineArg,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -95,6 +100,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         attributes: !args.no_attributes,
         curvature_weight: args.curvature.curvature_weight,
         importance,
+        engine: args.engine.into(),
         ..SimplifyOptions::default()
     };
     let bar =
@@ -152,6 +158,7 @@ fn report(
         collapses: r.collapses,
         max_error: r.max_error,
         stop: format!("{:?}", r.stop),
+        engine: args.engine,
         curvature_weight: args.curvature.curvature_weight,
         curvature_seconds,
         simplify_seconds,

@@ -1,6 +1,6 @@
 //! LOD chains and their glTF bundle, on generated shapes.
 
-use curvlod_decimate::{simplify, SimplifyOptions, Target};
+use curvlod_decimate::{simplify, Engine, SimplifyOptions, Target};
 use curvlod_io::{Node, Scene};
 use curvlod_lod::{bundle, Levels, LodChain, LodError, LodOptions};
 use curvlod_mesh::shapes;
@@ -59,21 +59,26 @@ fn a_chain_from_one_run_has_every_level_finest_first() {
 #[test]
 fn every_level_equals_a_direct_run_to_its_count() {
     let mesh = shapes::bumpy_blob(3);
-    let chain = LodChain::build(&mesh, &quick(), &mut |_| {}).unwrap();
-    for level in &chain.levels[1..] {
-        let direct = simplify(
-            &mesh,
-            &SimplifyOptions {
-                target: Target::Triangles(level.target_triangles),
-                ..SimplifyOptions::default()
-            },
-        )
-        .unwrap();
-        assert_eq!(
-            direct.mesh, level.mesh,
-            "level at {} triangles",
-            level.target_triangles
-        );
+    for engine in [Engine::Greedy, Engine::Passes] {
+        let mut options = quick();
+        options.simplify.engine = engine;
+        let chain = LodChain::build(&mesh, &options, &mut |_| {}).unwrap();
+        for level in &chain.levels[1..] {
+            let direct = simplify(
+                &mesh,
+                &SimplifyOptions {
+                    target: Target::Triangles(level.target_triangles),
+                    engine,
+                    ..SimplifyOptions::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(
+                direct.mesh, level.mesh,
+                "{engine:?}: level at {} triangles",
+                level.target_triangles
+            );
+        }
     }
 }
 
