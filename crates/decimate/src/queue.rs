@@ -223,3 +223,74 @@ mod tests {
         assert_eq!(heap.peek(), Some((1, 7)));
     }
 }
+
+/// The same queue on the `priority-queue` crate (feature `priority-queue`), kept to measure it
+/// against [`VertexHeap`] (BENCHMARKS.md "Queue"): one entry per vertex, keyed by the same
+/// integer, updated in place with `change_priority`, hashed by the vertex index itself.
+#[cfg(feature = "priority-queue")]
+pub(crate) mod crate_queue {
+    use std::cmp::Reverse;
+    use std::hash::{BuildHasherDefault, Hasher};
+
+    use super::{entry, Entry};
+
+    /// Vertex indices are already well spread: hash them as they are.
+    #[derive(Default)]
+    pub(crate) struct IndexHasher(u64);
+
+    impl Hasher for IndexHasher {
+        fn finish(&self) -> u64 {
+            self.0
+        }
+        fn write(&mut self, bytes: &[u8]) {
+            for &b in bytes {
+                self.0 = (self.0 << 8) | b as u64;
+            }
+        }
+        fn write_u32(&mut self, v: u32) {
+            self.0 = (v as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+
+    type Queue = priority_queue::PriorityQueue<u32, Reverse<Entry>, BuildHasherDefault<IndexHasher>>;
+
+    /// [`super::VertexHeap`]'s interface over the crate.
+    pub(crate) struct CrateHeap {
+        q: Queue,
+    }
+
+    impl CrateHeap {
+        pub(crate) fn new(n: usize) -> Self {
+            CrateHeap {
+                q: Queue::with_capacity_and_default_hasher(n),
+            }
+        }
+
+        pub(crate) fn set(&mut self, v: u32, edge: Option<(u32, u32, u32)>) {
+            match edge {
+                None => {
+                    self.q.remove(&v);
+                }
+                Some((cost, a, b)) => {
+                    self.q.push(v, Reverse(entry(cost, a, b, v)));
+                }
+            }
+        }
+
+        pub(crate) fn edge_of(&self, v: u32) -> Option<(u32, u32, u32)> {
+            self.q.get_priority(&v).map(|Reverse(e)| {
+                ((e >> 96) as u32, (e >> 64) as u32, (e >> 32) as u32)
+            })
+        }
+
+        pub(crate) fn peek(&self) -> Option<(u32, u32)> {
+            self.q
+                .peek()
+                .map(|(_, Reverse(e))| ((e >> 64) as u32, (e >> 32) as u32))
+        }
+
+        pub(crate) fn clear(&mut self) {
+            self.q.clear();
+        }
+    }
+}
