@@ -9,9 +9,6 @@
 use rayon::prelude::*;
 
 use crate::candidate::{key_of, run_faces, NO_EDGE};
-#[cfg(feature = "priority-queue")]
-use crate::queue::crate_queue::CrateHeap as VertexHeap;
-#[cfg(not(feature = "priority-queue"))]
 use crate::queue::VertexHeap;
 use crate::state::{Refusals, State};
 use crate::validity::Scratch;

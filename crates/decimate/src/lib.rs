@@ -22,6 +22,16 @@
 //! Every run returns what it did ([`SimplifyReport`]) and the sequence of collapses
 //! ([`CollapseRecord`]), from which any coarser level can be rebuilt without simplifying again.
 //!
+//! Two engines take the collapses ([`Engine`]): the greedy one, always the cheapest collapse of
+//! the whole mesh next, and the passes one, which costs every candidate once, in parallel, and
+//! takes them in passes (Wu and Kobbelt, *Fast Mesh Decimation by Multiple-Choice Techniques*,
+//! 2002, for why a near-greedy order loses little). Both are loops over the same pieces, one
+//! module each: the shared state and its set-up (`state`, `setup`), the per-position triangle
+//! lists (`adjacency`), costing a candidate (`candidate`), the validity checks (`validity`),
+//! performing a collapse (`collapse`) and the record (`record`); `greedy` and `passes` hold
+//! only their own order and bookkeeping. For the same input and options, either engine's
+//! output is the same at any thread count.
+//!
 //! What this crate is not for: reading or writing files, computing curvature, measuring
 //! distances between meshes.
 
