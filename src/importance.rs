@@ -1,8 +1,6 @@
 //! Curvature as the decimator's per-vertex importance: the options every decimating command
 //! shares, and the one place that turns them into weights.
 
-use anyhow::Context as _;
-use curvlod_curvature::{control_sphere, Combine, ControlSphereOptions};
 use curvlod_mesh::Mesh;
 
 /// How curvature guides decimation.
@@ -24,15 +22,6 @@ pub struct CurvatureArgs {
 impl CurvatureArgs {
     /// The importance per position of `mesh`, or nothing when λ = 0 (plain QEM needs none).
     pub fn importance(&self, mesh: &Mesh) -> anyhow::Result<Vec<f32>> {
-        if self.curvature_weight <= 0.0 {
-            return Ok(Vec::new());
-        }
-        let options = ControlSphereOptions {
-            absolute: self.absolute,
-            ..ControlSphereOptions::default()
-        };
-        Ok(control_sphere(mesh, &self.radius, &options)
-            .context("cannot compute the curvature")?
-            .importance(Combine::Max))
+        curvlod_batch::importance(mesh, self.curvature_weight, &self.radius, self.absolute)
     }
 }

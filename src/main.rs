@@ -27,6 +27,7 @@ enum Command {
     Simplify(cmd::simplify::Args),
     Compare(cmd::compare::Args),
     Lod(cmd::lod::Args),
+    Batch(cmd::batch::Args),
     Demo(cmd::demo::Args),
 }
 
@@ -45,6 +46,7 @@ fn main() -> ExitCode {
         Command::Simplify(args) => cmd::simplify::run(&ctx, args),
         Command::Compare(args) => cmd::compare::run(&ctx, args),
         Command::Lod(args) => cmd::lod::run(&ctx, args),
+        Command::Batch(args) => cmd::batch::run(&ctx, args),
         Command::Demo(args) => cmd::demo::run(&ctx, args),
     };
     match result {

@@ -1,15 +1,12 @@
 //! `curvlod lod`: one model in, one GLB out, with every mesh's levels behind `MSFT_lod`.
 
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
-use anyhow::{bail, Context as _};
 use clap::ArgGroup;
+use curvlod_batch::{lod_model, LodJob, LodReport, Stage};
 use curvlod_io::Scene;
-use curvlod_lod::{bundle, Bundle, Coverage, Levels, LodOptions};
-use curvlod_metrics::MetricsOptions;
+use curvlod_lod::{bundle, Bundle, LodOptions};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
 
 use crate::importance::CurvatureArgs;
 use crate::input;
@@ -33,6 +30,16 @@ pub struct Args {
     /// The GLB to write (never the input).
     #[arg(short, long)]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub lod: LodFlags,
+    /// Print the levels as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What decides a LOD chain: shared by `lod` and `batch`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct LodFlags {
     /// Levels as fractions of the triangles, finest first (1 is the input itself).
     #[arg(long, value_delimiter = ',', default_values_t = [1.0, 0.5, 0.25, 0.125, 0.0625])]
     pub ratios: Vec<f32>,
@@ -58,92 +65,67 @@ pub struct Args {
     /// Random surface samples per mesh for measuring each level (plus vertices and edges).
     #[arg(long, default_value_t = 50_000)]
     pub samples: usize,
-    /// Print the levels as JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
-#[derive(Serialize)]
-struct Report<'a> {
-    input: String,
-    output: String,
-    split: Vec<String>,
-    curvature_weight: f32,
-    engine: super::EngineArg,
-    radius: &'a [f64],
-    seconds: f64,
-    meshes: &'a [curvlod_lod::BundleReport],
+impl LodFlags {
+    /// The options as plain data, for the pipeline the CLI shares with the Python package.
+    pub fn job(&self) -> LodJob {
+        LodJob {
+            ratios: self.ratios.clone(),
+            max_errors: self.max_errors.clone(),
+            curvature_weight: self.curvature.curvature_weight,
+            engine: self.engine.into(),
+            radius: self.curvature.radius.clone(),
+            absolute: self.curvature.absolute,
+            split: self.split,
+            resolution: self.resolution,
+            pixel_error: self.pixel_error,
+            samples: self.samples,
+        }
+    }
 }
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
-    input::check_not_input(&args.input, &args.output)?;
-    if !args
-        .output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
-    {
-        bail!(
-            "cannot write {}: the output must end in .glb",
-            args.output.display()
-        );
-    }
+    curvlod_batch::check_output(&args.input, &args.output)?;
     let model = input::load(&args.input)?;
-    let base_dir = args.input.parent().unwrap_or(Path::new("."));
-    let (scene, warnings) = curvlod_io::scene_of(&model, base_dir)
-        .with_context(|| format!("cannot make a glTF scene of {}", args.input.display()))?;
-    for w in warnings {
-        if !ctx.quiet {
+    let bar = progress_bar(ctx.quiet || args.json);
+    let report = lod_model(
+        &model,
+        &args.input,
+        &args.output,
+        &args.lod.job(),
+        &mut |stage| match stage {
+            Stage::Curvature { mesh } => bar.set_message(format!("mesh {mesh}: curvature")),
+            Stage::Simplify { mesh, progress: p } => {
+                bar.set_message(format!("mesh {mesh}: simplify"));
+                bar.set_length(p.input_triangles.saturating_sub(p.target_triangles) as u64);
+                bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
+            }
+        },
+    )?;
+    bar.finish_and_clear();
+    if !ctx.quiet {
+        for w in &report.warnings {
             eprintln!("warning: {w}");
         }
     }
-    let options = LodOptions {
-        levels: match &args.max_errors {
-            Some(e) => Levels::MaxErrors(e.clone()),
-            None => Levels::Ratios(args.ratios.clone()),
-        },
-        simplify: curvlod_decimate::SimplifyOptions {
-            curvature_weight: args.curvature.curvature_weight,
-            engine: args.engine.into(),
-            ..Default::default()
-        },
-        metrics: MetricsOptions {
-            samples: args.samples,
-            edge_samples: args.samples,
-            ..MetricsOptions::default()
-        },
-        coverage: Coverage {
-            resolution: args.resolution,
-            pixel_error: args.pixel_error,
-        },
-    };
-    let started = Instant::now();
-    let made = build(ctx.quiet || args.json, &scene, &options, &args.curvature)?;
-    let seconds = started.elapsed().as_secs_f64();
-    curvlod_io::write_glb(&args.output, &made.scene)?;
-    let mut split = Vec::new();
-    if args.split {
-        for k in 0..made.level_count() {
-            let path = level_path(&args.output, k);
-            curvlod_io::write_glb(&path, &made.level(&scene, k))?;
-            split.push(path.display().to_string());
-        }
-    }
-    let report = Report {
-        input: args.input.display().to_string(),
-        output: args.output.display().to_string(),
-        split,
-        curvature_weight: args.curvature.curvature_weight,
-        engine: args.engine,
-        radius: &args.curvature.radius,
-        seconds,
-        meshes: &made.reports,
-    };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else if !ctx.quiet {
         print_table(&report);
     }
     Ok(())
+}
+
+fn progress_bar(quiet: bool) -> ProgressBar {
+    if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(0).with_style(
+            ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} triangles removed")
+                .expect("a valid template"),
+        )
+    }
 }
 
 /// Builds the bundle with a progress bar per decimation run (unless `quiet`).
@@ -153,14 +135,7 @@ pub fn build(
     options: &LodOptions,
     curvature: &CurvatureArgs,
 ) -> anyhow::Result<Bundle> {
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(0).with_style(
-            ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} triangles removed")
-                .expect("a valid template"),
-        )
-    };
+    let bar = progress_bar(quiet);
     let made = bundle::<anyhow::Error>(
         scene,
         options,
@@ -178,20 +153,12 @@ pub fn build(
     Ok(made)
 }
 
-/// `out.glb` → `out_LOD<k>.glb`.
-fn level_path(output: &Path, k: usize) -> PathBuf {
-    let stem = output
-        .file_stem()
-        .map_or("lod".into(), |s| s.to_string_lossy());
-    output.with_file_name(format!("{stem}_LOD{k}.glb"))
-}
-
-fn print_table(report: &Report) {
+fn print_table(report: &LodReport) {
     println!(
         "{} → {} ({:.2} s, curvature weight {})",
         report.input, report.output, report.seconds, report.curvature_weight
     );
-    for mesh in report.meshes {
+    for mesh in &report.meshes {
         println!(
             "mesh {}{}: simplify {:.2} s, measure {:.2} s",
             mesh.mesh,

@@ -1,5 +1,6 @@
 //! One module per subcommand. Each has an `Args` (clap) and a `run`.
 
+pub mod batch;
 pub mod compare;
 pub mod curvature;
 pub mod demo;
