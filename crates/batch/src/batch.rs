@@ -274,8 +274,8 @@ pub fn run(
 /// written atomically). Never fails: a failure is a row with [`Status::Failed`].
 pub fn run_one(task: &Task, job: &LodJob) -> Row {
     let started = Instant::now();
-    let outcome = catch_unwind(AssertUnwindSafe(|| make_or_skip(task, job)))
-        .unwrap_or_else(|panic| {
+    let outcome =
+        catch_unwind(AssertUnwindSafe(|| make_or_skip(task, job))).unwrap_or_else(|panic| {
             let what = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
