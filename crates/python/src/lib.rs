@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use curvlod_batch::{LodJob, Summary, Task};
-use curvlod_decimate::{CollapseRecord, SimplifyOptions, Target};
+use curvlod_decimate::{CollapseRecord, Engine, SimplifyOptions, Target};
 use curvlod_mesh::{Attributes, Mesh, MeshBuilder, MeshParts, Vec2, Vec3, Vec4, VertexScalar};
 use numpy::ndarray::{Array1, Array2, ArrayView2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -37,23 +37,21 @@ fn value_err(message: impl Into<String>) -> PyErr {
     PyValueError::new_err(message.into())
 }
 
-/// MERGE POINT for the decimation engine. The lead adds `SimplifyOptions::engine`
-/// (`curvlod_decimate::Engine { Passes, Greedy }`); until then `None` and `"greedy"` are
-/// today's engine and `"passes"` is refused. Wire it here and nowhere else:
-/// `options.engine = match engine { None | Some("greedy") => Engine::Greedy, Some("passes") =>
-/// Engine::Passes, .. }` (keeping the default when `None`).
+/// The decimation engine Python names: `None` is the default ([`Engine::default`]),
+/// `"greedy"` and `"passes"` the two engines of `curvlod_decimate`. The one place that maps
+/// Python's engine names to the option.
 fn engine_from(engine: Option<&str>, options: &mut SimplifyOptions) -> PyResult<()> {
-    let _ = options;
-    match engine {
-        None | Some("greedy") => Ok(()),
-        Some("passes") => Err(value_err(
-            "engine=\"passes\" is not available in this build of curvlod: only \"greedy\" \
-             (the default) is",
-        )),
-        Some(other) => Err(value_err(format!(
-            "unknown engine {other:?}: expected None, \"greedy\" or \"passes\""
-        ))),
-    }
+    options.engine = match engine {
+        None => Engine::default(),
+        Some("greedy") => Engine::Greedy,
+        Some("passes") => Engine::Passes,
+        Some(other) => {
+            return Err(value_err(format!(
+                "unknown engine {other:?}: expected None, \"greedy\" or \"passes\""
+            )))
+        }
+    };
+    Ok(())
 }
 
 /// Positions from a `(V, 3)` float32 array (any strides).

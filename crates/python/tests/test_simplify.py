@@ -114,7 +114,6 @@ def test_bad_input_raises_value_error(blob, name, bad, message):
         (dict(), "target_reduction, target_count or max_error"),
         (dict(target_count=10, curvature_weight=-1.0), "curvature_weight"),
         (dict(target_count=10, max_error=-1.0), "max_error"),
-        (dict(target_count=10, engine="passes"), "not available"),
         (dict(target_count=10, engine="fastest"), "unknown engine"),
     ],
 )
@@ -124,12 +123,13 @@ def test_bad_options_raise_value_error(blob, options, message):
         curvlod.simplify(points, triangles, **options)
 
 
-def test_engine_greedy_is_the_default(blob):
+def test_engine_greedy_is_the_default_and_passes_is_another_engine(blob):
     points, triangles, _ = blob
-    assert_same(
-        curvlod.simplify(points, triangles, target_count=800, engine="greedy"),
-        curvlod.simplify(points, triangles, target_count=800),
-    )
+    default = curvlod.simplify(points, triangles, target_count=800)
+    assert_same(curvlod.simplify(points, triangles, target_count=800, engine="greedy"), default)
+    p, t = curvlod.simplify(points, triangles, target_count=800, engine="passes")
+    assert 800 <= len(t) <= 802
+    assert not (p.shape == default[0].shape and np.array_equal(p, default[0]))
 
 
 def test_collapses_replay_the_run(blob):

@@ -132,7 +132,9 @@ def simplify(
         ``(n, 2)`` int32 ``[kept, removed]`` array fast_simplification returns), for
         :func:`replay`.
     engine : {None, "greedy", "passes"}, optional
-        The decimation engine; None is the default engine.
+        The decimation engine: ``"greedy"`` (the default) always takes the cheapest collapse
+        of the whole mesh next; ``"passes"`` takes collapses in passes, several times faster
+        with nearly the same quality.
 
     Returns
     -------
