@@ -15,8 +15,8 @@ if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv" || { echo "python: '$python -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 3; }
 fi
 # Pinned at major versions: maturin builds, the rest test (trimesh: example shapes; Ray: the
-# cluster executor; fast-simplification: the benchmark's peer).
-pip "maturin>=1.5,<2" "pytest>=7" "numpy>=1.21" "trimesh>=4" "ray>=2.9" "fast-simplification>=0.1" || {
+# cluster executor).
+pip "maturin>=1.5,<2" "pytest>=7" "numpy>=1.21" "trimesh>=4" "ray>=2.9" || {
     echo "python: installing the build and test tools into $venv failed" >&2; exit 3; }
 
 echo "python: building the wheel"

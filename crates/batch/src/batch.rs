@@ -6,7 +6,7 @@
 //! input's SHA-256, the options and the curvlod version. A later run skips a file whose record
 //! holds the same hash, options and version and whose outputs are there.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::ffi::OsString;
 use std::io::Write as _;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -140,10 +140,10 @@ pub fn plan(inputs: &[String], out_dir: &Path) -> anyhow::Result<Vec<Task>> {
         }
     }
     let mut tasks = Vec::with_capacity(found.len());
-    let mut seen_inputs: HashMap<PathBuf, ()> = HashMap::new();
+    let mut seen_inputs: HashSet<PathBuf> = HashSet::new();
     let mut seen_outputs: HashMap<PathBuf, PathBuf> = HashMap::new();
     for (input, rel) in found {
-        if seen_inputs.insert(absolute(&input), ()).is_some() {
+        if !seen_inputs.insert(absolute(&input)) {
             continue;
         }
         let output = out_dir.join(with_suffix(&rel, ".glb"));

@@ -56,7 +56,7 @@ def simplify_part(shared: pathlib.Path, repeat: int) -> None:
         except ImportError:
             fast_simplification = None
         print(f"load average before: {load()}\n")
-        rust, python, fast = [], [], []
+        rust, python, passes, fast = [], [], [], []
         for _ in range(repeat):
             out = subprocess.run(
                 [str(cli_binary()), "simplify", str(plain), "-o", str(pathlib.Path(tmp) / "o.ply"),
@@ -67,6 +67,9 @@ def simplify_part(shared: pathlib.Path, repeat: int) -> None:
             t = time.perf_counter()
             p, f = curvlod.simplify(points, triangles, target_reduction=0.9)
             python.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            pp, pf = curvlod.simplify(points, triangles, target_reduction=0.9, engine="passes")
+            passes.append(time.perf_counter() - t)
             if fast_simplification is not None:
                 t = time.perf_counter()
                 fp, ff = fast_simplification.simplify(points, triangles, target_reduction=0.9)
@@ -79,6 +82,8 @@ def simplify_part(shared: pathlib.Path, repeat: int) -> None:
     print("|---|---|---|---|")
     print(f"| Rust `curvlod_decimate::simplify` (CLI `--json` simplify_seconds) | {r:.4f} | {min(rust):.4f} | 1.000 |")
     print(f"| Python `curvlod.simplify` (arrays in, arrays out) | {py:.4f} | {min(python):.4f} | {py / r:.3f} |")
+    pa = statistics.median(passes)
+    print(f"| Python `curvlod.simplify(engine=\"passes\")` ({len(pf)} triangles) | {pa:.4f} | {min(passes):.4f} | {pa / r:.3f} |")
     if fast:
         fs = statistics.median(fast)
         print(f"| Python `fast_simplification.simplify` ({len(ff)} triangles) | {fs:.4f} | {min(fast):.4f} | {fs / r:.3f} |")
