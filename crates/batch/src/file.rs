@@ -53,8 +53,14 @@ pub enum Stage {
     },
 }
 
-/// Fails unless `output` ends in `.glb` and is not the file `input` names.
+/// Fails when `output` is the file `input` names, or does not end in `.glb`.
 pub fn check_output(input: &Path, output: &Path) -> anyhow::Result<()> {
+    if curvlod_io::same_file(input, output) {
+        bail!(
+            "refusing to overwrite the input {}: choose another output path",
+            input.display()
+        );
+    }
     if !output
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
@@ -62,12 +68,6 @@ pub fn check_output(input: &Path, output: &Path) -> anyhow::Result<()> {
         bail!(
             "cannot write {}: the output must end in .glb",
             output.display()
-        );
-    }
-    if curvlod_io::same_file(input, output) {
-        bail!(
-            "refusing to overwrite the input {}: choose another output path",
-            input.display()
         );
     }
     Ok(())
