@@ -107,7 +107,10 @@ fn a_folder_is_walked_failures_are_recorded_and_the_exit_status_counts_them() {
             ("torus.ply", "made"),
         ])
     );
-    assert_eq!((s["made"].as_u64(), s["failed"].as_u64()), (Some(3), Some(1)));
+    assert_eq!(
+        (s["made"].as_u64(), s["failed"].as_u64()),
+        (Some(3), Some(1))
+    );
     let broken = s["rows"]
         .as_array()
         .unwrap()
@@ -128,7 +131,10 @@ fn a_folder_is_walked_failures_are_recorded_and_the_exit_status_counts_them() {
             serde_json::from_slice(&std::fs::read(out.join(format!("{rel}.json"))).unwrap())
                 .unwrap();
         assert_eq!(record["input_sha256"].as_str().unwrap().len(), 64);
-        assert_eq!(record["options"]["ratios"], serde_json::json!([1.0, 0.5, 0.2]));
+        assert_eq!(
+            record["options"]["ratios"],
+            serde_json::json!([1.0, 0.5, 0.2])
+        );
         let levels = record["level_triangles"].as_array().unwrap();
         assert_eq!(levels.len(), 3);
         assert!(levels[2].as_u64() < levels[0].as_u64(), "{record}");
@@ -202,8 +208,16 @@ fn outputs_are_the_same_bytes_at_any_jobs() {
     library(&lib);
     std::fs::remove_file(lib.join("props/broken.obj")).unwrap();
     let (one, two) = (dir.path().join("one"), dir.path().join("two"));
-    ok(&batch(&[&lib], &one, &["--jobs", "1", "--curvature-weight", "2"]));
-    ok(&batch(&[&lib], &two, &["--jobs", "2", "--curvature-weight", "2"]));
+    ok(&batch(
+        &[&lib],
+        &one,
+        &["--jobs", "1", "--curvature-weight", "2"],
+    ));
+    ok(&batch(
+        &[&lib],
+        &two,
+        &["--jobs", "2", "--curvature-weight", "2"],
+    ));
     for rel in ["props/round/torus.ply", "props/cube.obj", "cylinder.ply"] {
         let a = std::fs::read(one.join(format!("{rel}.glb"))).unwrap();
         let b = std::fs::read(two.join(format!("{rel}.glb"))).unwrap();

@@ -261,7 +261,8 @@ def lod(path_in: PathLike, path_out: PathLike, **options: Any) -> Dict[str, Any]
     GLB with ``MSFT_lod`` and screen-coverage hints, as ``curvlod lod`` does.
 
     Options (keyword arguments, with ``curvlod lod``'s defaults): ``ratios`` (1, 0.5, 0.25,
-    0.125, 0.0625), ``max_errors`` (None: by ratios), ``curvature_weight`` (0), ``radii``
+    0.125, 0.0625), ``max_errors`` (None: by ratios), ``curvature_weight`` (0), ``engine``
+    ("greedy" or "passes"; default the library's), ``radii``
     (0.02, 0.05, 0.1), ``absolute`` (False), ``split`` (False: also each level alone as
     ``OUT_LOD<k>.glb``), ``resolution`` (1080), ``pixel_error`` (1), ``samples`` (50 000).
 
