@@ -125,6 +125,9 @@ fn triangles_array<'py>(py: Python<'py>, triangles: &[[u32; 3]]) -> Bound<'py, P
         .into_pyarray(py)
 }
 
+/// Points (float64) and triangles (int32), as `simplify` returns them.
+type Arrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>);
+
 /// The collapses of a `simplify` run, for `replay`. `numpy.asarray(collapses)` is the
 /// `(n, 2)` int32 array of `[kept, removed]` position pairs that `fast_simplification` returns.
 #[pyclass(module = "curvlod._curvlod", frozen)]
@@ -262,7 +265,7 @@ fn replay<'py>(
     triangles: PyReadonlyArray2<'py, i64>,
     collapses: PyRef<'py, Collapses>,
     count: usize,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
+) -> PyResult<Arrays<'py>> {
     let (points, triangles) = (points.as_array(), triangles.as_array());
     let c: &Collapses = &collapses;
     let level = py.detach(|| -> PyResult<Mesh> {
@@ -338,14 +341,7 @@ fn welded_index(points: &[Vec3], welded: &[Vec3]) -> Vec<u32> {
 
 /// See `curvlod.read`.
 #[pyfunction]
-fn read<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-) -> PyResult<(
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<i32>>,
-    Bound<'py, PyDict>,
-)> {
+fn read<'py>(py: Python<'py>, path: PathBuf) -> PyResult<(Arrays<'py>, Bound<'py, PyDict>)> {
     let model = py.detach(|| curvlod_io::read(&path)).map_err(|e| {
         py_err(anyhow::Error::new(e).context(format!("cannot read {}", path.display())))
     })?;
@@ -396,8 +392,10 @@ fn read<'py>(
         attrs.set_item("scalars", s)?;
     }
     Ok((
-        points_array(py, mesh.positions()),
-        triangles_array(py, mesh.triangles()),
+        (
+            points_array(py, mesh.positions()),
+            triangles_array(py, mesh.triangles()),
+        ),
         attrs,
     ))
 }

@@ -208,7 +208,8 @@ def read(path: PathLike) -> Tuple[np.ndarray, np.ndarray, Dict[str, Any]]:
     Raises OSError when the file cannot be read, ValueError when it is not a valid mesh (the
     message names the file, the line or element, and what is wrong).
     """
-    return _curvlod.read(os.fspath(path))
+    (points, triangles), attributes = _curvlod.read(os.fspath(path))
+    return points, triangles, attributes
 
 
 def write(

@@ -49,7 +49,9 @@ def curvature(
     radii: List[float],
     absolute: bool,
 ) -> npt.NDArray[np.float32]: ...
-def read(path: str) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.int32], Dict[str, Any]]: ...
+def read(
+    path: str,
+) -> Tuple[Tuple[npt.NDArray[np.float64], npt.NDArray[np.int32]], Dict[str, Any]]: ...
 def write(
     path: str,
     points: npt.NDArray[np.float32],
