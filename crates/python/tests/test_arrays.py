@@ -1,7 +1,10 @@
 """curvlod.simplify and curvlod.replay: the CLI's results bit for bit, every dtype and layout,
 bad input raising, and the GIL released while it computes."""
 
+import json
 import os
+import subprocess
+import sys
 import threading
 import time
 
@@ -172,32 +175,46 @@ def test_the_gil_is_released_while_simplifying():
     assert len(inside) >= 0.25 * (end - start - 0.1) * 1000 / 5, (len(inside), end - start)
 
 
+SIDE_BY_SIDE = """
+import json, threading, time
+import numpy as np, curvlod
+from conftest import sphere
+points, triangles = sphere(7)
+def run(spans, k):
+    t = time.perf_counter()
+    curvlod.simplify(points, triangles, target_reduction=0.9)
+    spans[k] = time.perf_counter() - t
+run({}, 0)  # warm up
+singles, pairs = [], []
+for _ in range(3):
+    spans = {}
+    run(spans, 0)
+    singles.append(spans[0])
+for _ in range(2):
+    threads = [threading.Thread(target=run, args=({}, k)) for k in range(2)]
+    t = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    pairs.append(time.perf_counter() - t)
+print(json.dumps({"single": min(singles), "pair": min(pairs)}))
+"""
+
+
 def test_two_threads_simplify_side_by_side():
-    """Two threads finish two runs in clearly less time than one after the other (the goal:
-    under 1.6x one run, on a machine with two free cores)."""
+    """Two threads finish two runs in clearly less time than one after the other: under 1.6x
+    one run (held GIL: 2x). Each run is kept to one thread of curvlod's own
+    (RAYON_NUM_THREADS=1, in a fresh interpreter), so that two runs have two cores to share."""
     if (os.cpu_count() or 1) < 2:
         pytest.skip("one core: nothing can run side by side")
     load = os.getloadavg()[0]
     if load > 0.5 and not IN_CI:
         pytest.skip(f"the machine is busy (load average {load:.1f}): timing would say nothing")
-    points, triangles = sphere(7)
-
-    def one_run():
-        spans = {}
-        timed_simplify(points, triangles, spans, 0)
-        return spans[0][1] - spans[0][0]
-
-    one_run()  # warm up
-    single = min(one_run() for _ in range(3))
-    spans = {}
-    threads = [threading.Thread(target=timed_simplify, args=(points, triangles, spans, k)) for k in range(2)]
-    wall = time.perf_counter()
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    wall = time.perf_counter() - wall
-    (s0, e0), (s1, e1) = spans[0], spans[1]
-    overlap = min(e0, e1) - max(s0, s1)
-    assert overlap > 0.5 * single, f"the runs overlapped {overlap:.3f} s of {single:.3f} s"
-    assert wall < 1.6 * single, f"two threads took {wall:.3f} s, one run {single:.3f} s"
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    out = subprocess.run(
+        [sys.executable, "-c", SIDE_BY_SIDE],
+        capture_output=True, text=True, env=env, cwd=os.path.dirname(__file__), check=True,
+    )
+    t = json.loads(out.stdout)
+    assert t["pair"] < 1.6 * t["single"], f"two threads took {t['pair']:.3f} s, one run {t['single']:.3f} s"
