@@ -2,8 +2,9 @@
 
     python examples/trimesh_lods.py [MESH] [--keep 0.1]
 
-Without MESH it uses a bumpy icosphere made by trimesh. Prints the triangle counts and the
-Hausdorff-like distance trimesh measures between input and output.
+Needs `pip install trimesh` (and pillow for textured files). Without MESH it uses a bumpy
+icosphere made by trimesh. Prints the triangle counts and how much surface area (and, for a
+closed mesh, volume) each result lost.
 """
 
 import argparse
@@ -26,7 +27,7 @@ def main() -> None:
     parser.add_argument("mesh", nargs="?")
     parser.add_argument("--keep", type=float, default=0.1, help="fraction of triangles to keep")
     args = parser.parse_args()
-    mesh = trimesh.load(args.mesh, force="mesh") if args.mesh else bumpy_sphere()
+    mesh = trimesh.load(args.mesh, force="mesh", skip_materials=True) if args.mesh else bumpy_sphere()
 
     for name, weight in [("plain", 0.0), ("guided", 4.0)]:
         # The same call as fast_simplification.simplify, plus curvlod's own options.
@@ -34,14 +35,9 @@ def main() -> None:
             mesh.vertices, mesh.faces, target_reduction=1 - args.keep, curvature_weight=weight
         )
         out = trimesh.Trimesh(points, faces, process=False)
-        # How far the input's vertices are from the simplified surface (relative to the
-        # bounding-box diagonal).
-        _, distance, _ = trimesh.proximity.closest_point(out, mesh.vertices)
-        diagonal = np.linalg.norm(mesh.extents)
-        print(
-            f"{name:>6}: {len(mesh.faces)} -> {len(out.faces)} triangles, "
-            f"max distance {distance.max() / diagonal:.2e}, mean {distance.mean() / diagonal:.2e}"
-        )
+        area = out.area / mesh.area - 1
+        volume = f", volume {out.volume / mesh.volume - 1:+.3%}" if mesh.is_watertight else ""
+        print(f"{name:>6}: {len(mesh.faces)} -> {len(out.faces)} triangles, area {area:+.3%}{volume}")
         out.export(f"simplified-{name}.ply")
         print(f"        wrote simplified-{name}.ply")
 
