@@ -1,6 +1,14 @@
 //! Three scales (R = 2 %, 5 %, 10 % of the longest side) on the real meshes in ../shared:
 //! the 199k-triangle turbine blade and the 97k-triangle horse. Skips when they are absent.
 //! The same run against pymeshlab: `peers/curvature_bench.py`.
+//!
+//! `bounded`: meshes whose area over h² is large for their size, at R = 2 %, 5 % under the
+//! default voxel budget: trimesh's 100-triangle `soup.stl` (skipped when absent) and a
+//! generated 97 500-triangle lattice of internal faces. Their peak memory: run
+//! `examples/time_curvature` on them under `/usr/bin/time -v`.
+
+#[path = "../tests/common/heavy.rs"]
+mod heavy;
 
 use std::path::Path;
 
@@ -29,6 +37,22 @@ fn bench(c: &mut Criterion) {
         let options = ControlSphereOptions::default();
         group.bench_function(name, |b| {
             b.iter(|| control_sphere(&mesh, &RADII, &options).unwrap())
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("control_sphere_bounded");
+    group.sample_size(10);
+    let soup = "/work/shared/meshes/trimesh/models/soup.stl";
+    let mut meshes = vec![("lattice25", heavy::lattice(25))];
+    if Path::new(soup).exists() {
+        meshes.push(("soup", curvlod_io::read(soup).expect("the soup reads").mesh));
+    } else {
+        eprintln!("skipping soup: {soup} is not here");
+    }
+    for (name, mesh) in meshes {
+        let options = ControlSphereOptions::default();
+        group.bench_function(name, |b| {
+            b.iter(|| control_sphere(&mesh, &[0.02, 0.05], &options).unwrap())
         });
     }
     group.finish();

@@ -2,13 +2,16 @@
 //! prints a hash of every output bit, so that a faster build can be checked to compute the
 //! same thing.
 //!
-//! Run: `cargo run --release -p curvlod-curvature --example time_curvature -- MESH... [--repeat N]`
+//! Run: `cargo run --release -p curvlod-curvature --example time_curvature -- MESH... [--repeat N]
+//! [--radius R,R,...]`. `lattice:N` is the lattice of internal faces of an N³ grid of cubes
+//! (6 N² (N + 1) triangles), generated.
 
 use std::time::Instant;
 
 use curvlod_curvature::{control_sphere, ControlSphereOptions, CurvatureField};
 
-const RADII: [f64; 3] = [0.02, 0.05, 0.1];
+#[path = "../tests/common/heavy.rs"]
+mod heavy;
 
 /// FNV-1a over every per-vertex output of every scale.
 fn digest(field: &CurvatureField) -> u64 {
@@ -39,6 +42,7 @@ fn digest(field: &CurvatureField) -> u64 {
 
 fn main() {
     let mut repeat = 5usize;
+    let mut radii = vec![0.02, 0.05, 0.1];
     let mut paths = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -47,26 +51,45 @@ fn main() {
                 .next()
                 .and_then(|n| n.parse().ok())
                 .expect("--repeat N");
+        } else if a == "--radius" {
+            radii = args
+                .next()
+                .and_then(|r| r.split(',').map(|x| x.parse().ok()).collect())
+                .expect("--radius R,R,...");
         } else {
             paths.push(a);
         }
     }
     let options = ControlSphereOptions::default();
     for path in paths {
-        let mesh = curvlod_io::read(&path).expect("the mesh reads").mesh;
+        let mesh = match path.strip_prefix("lattice:") {
+            Some(n) => heavy::lattice(n.parse().expect("lattice:N")),
+            None => curvlod_io::read(&path).expect("the mesh reads").mesh,
+        };
         let mut times = Vec::new();
         let mut octree = Vec::new();
-        let mut scales = vec![Vec::new(); RADII.len()];
+        let mut scales = vec![Vec::new(); radii.len()];
         let mut hash = 0;
+        let mut voxels = String::new();
         for _ in 0..repeat {
             let start = Instant::now();
-            let field = control_sphere(&mesh, &RADII, &options).expect("the mesh is valid");
+            let field = control_sphere(&mesh, &radii, &options).expect("the mesh is valid");
             times.push(start.elapsed().as_secs_f64());
             octree.push(field.octree_seconds);
             for (k, s) in field.scales.iter().enumerate() {
                 scales[k].push(s.stats.seconds);
             }
             hash = digest(&field);
+            voxels = format!(
+                "{} voxels (estimate {}, budget {}){}",
+                field.voxels,
+                field.estimated_voxels,
+                field.max_voxels,
+                field
+                    .warning()
+                    .map(|w| format!("; {w}"))
+                    .unwrap_or_default()
+            );
         }
         let median = |v: &mut Vec<f64>| {
             v.sort_by(|a, b| a.total_cmp(b));
@@ -77,7 +100,8 @@ fn main() {
             .map(|s| format!("{:.3}", median(s)))
             .collect();
         println!(
-            "{path}: median {:.3} s (min {:.3}) over {repeat}; octree {:.3} s, scales {} s; digest {hash:016x}",
+            "{path} ({} triangles): median {:.3} s (min {:.3}) over {repeat}; octree {:.3} s, scales {} s; digest {hash:016x}; {voxels}",
+            mesh.triangle_count(),
             median(&mut times),
             times[0],
             median(&mut octree),

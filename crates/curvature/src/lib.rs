@@ -64,6 +64,28 @@ use grid::{BallGrid, Sample, Scratch};
 /// any machine this runs on; exact mode serves such radii.
 pub const MAX_DEPTH: u32 = 16;
 
+/// The default voxel budget's floor: a mesh of a few triangles still gets the paper's lattice
+/// at the usual radii (a unit cube's six faces at R = 0.03, a sphere's at R = 0.02).
+pub const MIN_DEFAULT_MAX_VOXELS: u64 = 1 << 20;
+
+/// The default voxel budget grows by this much per triangle, up to [`MAX_DEFAULT_MAX_VOXELS`].
+pub const DEFAULT_VOXELS_PER_TRIANGLE: u64 = 1024;
+
+/// The default voxel budget's cap: about 4.2 million surface pieces, a few hundred MB at the
+/// peak (about 90 bytes per piece), so that any mesh under a million triangles stays under
+/// 1 GB. The turbine blade (199k triangles) needs 1.5 million at the radii 0.02, 0.05, 0.1
+/// and 3.7 million at 0.01.
+pub const MAX_DEFAULT_MAX_VOXELS: u64 = 1 << 22;
+
+/// The voxel budget when [`ControlSphereOptions::max_voxels`] is `None`: 2^20 plus 1024 per
+/// triangle, at most 2^22. Bounded by the mesh: a soup of a hundred large triangles gets
+/// about a million pieces, not the hundreds of millions its area over h² would take.
+pub fn default_max_voxels(triangles: usize) -> u64 {
+    MIN_DEFAULT_MAX_VOXELS
+        .saturating_add(DEFAULT_VOXELS_PER_TRIANGLE.saturating_mul(triangles as u64))
+        .min(MAX_DEFAULT_MAX_VOXELS)
+}
+
 /// Vertices per parallel task: large enough that scheduling costs nothing, small enough that
 /// the progress callback moves.
 const CHUNK: usize = 2048;
@@ -89,6 +111,13 @@ pub struct ControlSphereOptions {
     /// Radii in model units instead of fractions of the longest bounding-box side. Default
     /// `false`.
     pub absolute: bool,
+    /// The voxel budget: the most surface pieces (triangle-cell overlaps, estimated before
+    /// voxelizing; memory and time grow with them) the lattice may have. When the depths the
+    /// radii ask for would exceed it, the finest depth is lowered until the estimate fits and
+    /// [`CurvatureField::coarsened`] says so: the affected scales then have h > R /
+    /// `cells_per_radius`, a coarser measure than the paper's. Default `None`:
+    /// [`default_max_voxels`] of the mesh's triangle count.
+    pub max_voxels: Option<u64>,
 }
 
 impl Default for ControlSphereOptions {
@@ -102,6 +131,7 @@ impl Default for ControlSphereOptions {
             fit: PlaneFit::Centroid,
             exact: false,
             absolute: false,
+            max_voxels: None,
         }
     }
 }
@@ -136,6 +166,27 @@ pub enum CurvatureError {
         radius: f64,
         /// The depth it needs.
         depth: u32,
+    },
+    /// The depth option needs more voxels than the budget allows.
+    #[error(
+        "octree depth {depth} needs about {voxels} voxels, over the budget of {max_voxels}; \
+         raise the voxel budget or lower the depth"
+    )]
+    OverBudget {
+        /// The depth asked for.
+        depth: u32,
+        /// The estimated voxels at that depth.
+        voxels: u64,
+        /// The budget.
+        max_voxels: u64,
+    },
+    /// Even the coarsest lattice (depth 1) needs more voxels than the budget allows.
+    #[error("a voxel budget of {max_voxels} is below the {needed} voxels of the coarsest lattice")]
+    BudgetTooSmall {
+        /// The budget.
+        max_voxels: u64,
+        /// The estimated voxels at depth 1.
+        needed: u64,
     },
     /// The mesh has no triangles.
     #[error("the mesh has no triangles")]
@@ -192,6 +243,9 @@ pub struct ScaleField {
     pub planes: Vec<Option<Plane>>,
     /// GF statistics.
     pub stats: ScaleStats,
+    /// True when the voxel budget gave this scale a coarser depth than h ≤ R /
+    /// `cells_per_radius` asks for.
+    pub coarsened: bool,
 }
 
 impl ScaleField {
@@ -208,6 +262,25 @@ pub struct CurvatureField {
     pub scales: Vec<ScaleField>,
     /// Wall time of the shared octree (0 in exact mode).
     pub octree_seconds: f64,
+    /// Surface pieces (triangle-cell overlaps) made at the finest depth (0 in exact mode).
+    pub voxels: usize,
+    /// Their estimate, the number the budget is checked against (0 in exact mode).
+    pub estimated_voxels: u64,
+    /// The voxel budget that applied.
+    pub max_voxels: u64,
+    /// Set when the budget lowered the finest depth.
+    pub coarsened: Option<Coarsening>,
+}
+
+/// How the voxel budget coarsened the lattice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Coarsening {
+    /// The finest depth the radii ask for (h ≤ R / `cells_per_radius`).
+    pub wanted_depth: u32,
+    /// The estimated voxels at that depth.
+    pub wanted_voxels: u64,
+    /// The finest depth used.
+    pub depth: u32,
 }
 
 /// How [`CurvatureField::importance`] combines the scales.
@@ -222,6 +295,30 @@ pub enum Combine {
 }
 
 impl CurvatureField {
+    /// A sentence for the user when the voxel budget coarsened the lattice: which scales,
+    /// to what R/h, and how many voxels the paper's lattice would need.
+    pub fn warning(&self) -> Option<String> {
+        let c = self.coarsened?;
+        let scales: Vec<String> = self
+            .scales
+            .iter()
+            .filter(|s| s.coarsened)
+            .map(|s| {
+                let h = s.cell_size.unwrap_or(f64::NAN);
+                format!("R = {} at h = R/{:.1}", s.radius, s.relative_radius / h)
+            })
+            .collect();
+        Some(format!(
+            "the voxel budget of {} coarsened the lattice from depth {} (about {} voxels) to \
+             depth {}: {}; the measure there is coarser than the paper's",
+            self.max_voxels,
+            c.wanted_depth,
+            c.wanted_voxels,
+            c.depth,
+            scales.join(", ")
+        ))
+    }
+
     /// One importance in [0, 1] per vertex, for the decimator.
     ///
     /// Each scale's curvature is divided by its largest value over the mesh, so that every
@@ -269,6 +366,9 @@ pub fn control_sphere_with_progress(
 ) -> Result<CurvatureField, CurvatureError> {
     validate(mesh, radii, options)?;
     let norm = mesh.normalization();
+    let budget = options
+        .max_voxels
+        .unwrap_or_else(|| default_max_voxels(mesh.triangle_count()));
     let to_unit = |p: Vec3| (p.as_dvec3() - norm.offset.as_dvec3()) * norm.scale as f64;
     let positions: Vec<DVec3> = mesh.positions().iter().map(|&p| to_unit(p)).collect();
     let triangles: Vec<[DVec3; 3]> = mesh
@@ -331,9 +431,15 @@ pub fn control_sphere_with_progress(
         return Ok(CurvatureField {
             scales,
             octree_seconds: 0.0,
+            voxels: 0,
+            estimated_voxels: 0,
+            max_voxels: budget,
+            coarsened: None,
         });
     }
-    let depths = scale_depths(radii, &relative, options)?;
+    let extent = voxel::Extent::of(&triangles);
+    let wanted = scale_depths(radii, &relative, options, None)?;
+    let (depths, coarsened) = budget_depths(radii, &relative, options, &wanted, &extent, budget)?;
     let finest = *depths.iter().max().expect("radii are not empty");
     let cells = (1u64 << finest) as f64;
     // h = 1/(2^D − 1) at the finest depth: model [0, 1] ↦ cell units [0.5, 2^D − 0.5].
@@ -343,14 +449,14 @@ pub fn control_sphere_with_progress(
     let mut unique = depths.clone();
     unique.sort_unstable();
     unique.dedup();
-    let levels = voxel::voxelize(&tris_cells, finest, &unique, options.points);
+    let (levels, voxels) = voxel::voxelize(&tris_cells, finest, &unique, options.points);
     let octree_seconds = start.elapsed().as_secs_f64();
     let root = cells / (cells - 1.0);
     let scales = radii
         .iter()
         .zip(&relative)
-        .zip(&depths)
-        .map(|((&radius, &r), &d)| {
+        .zip(depths.iter().zip(&wanted))
+        .map(|((&radius, &r), (&d, &wanted_d))| {
             let start = Instant::now();
             let level = &levels[unique.binary_search(&d).expect("every depth was built")];
             let h = root / (1u64 << d) as f64;
@@ -369,7 +475,7 @@ pub fn control_sphere_with_progress(
             });
             // Lattice steps back to the normalized model: one step is h·step_cells.
             let unit = h * grid.step_cells();
-            run.scale(
+            let mut field = run.scale(
                 radius,
                 r,
                 Some((d, h)),
@@ -380,12 +486,18 @@ pub fn control_sphere_with_progress(
                     (lattice * unit, p.normal, p.offset * unit)
                 },
                 start,
-            )
+            );
+            field.coarsened = d < wanted_d;
+            field
         })
         .collect();
     Ok(CurvatureField {
         scales,
         octree_seconds,
+        voxels,
+        estimated_voxels: extent.pieces(cells - 1.0) as u64,
+        max_voxels: budget,
+        coarsened,
     })
 }
 
@@ -413,12 +525,54 @@ fn validate(mesh: &Mesh, radii: &[f64], o: &ControlSphereOptions) -> Result<(), 
     Ok(())
 }
 
+/// The depths of [`scale_depths`] within the voxel budget, and how they were coarsened: the
+/// finest depth is the deepest, at most the one the radii want, whose estimated pieces fit.
+fn budget_depths(
+    radii: &[f64],
+    relative: &[f64],
+    o: &ControlSphereOptions,
+    wanted: &[u32],
+    extent: &voxel::Extent,
+    budget: u64,
+) -> Result<(Vec<u32>, Option<Coarsening>), CurvatureError> {
+    let voxels_at = |d: u32| extent.pieces(((1u64 << d) - 1) as f64);
+    let wanted_depth = *wanted.iter().max().expect("radii are not empty");
+    let fits = |d: u32| voxels_at(d) <= budget as f64;
+    if fits(wanted_depth) {
+        return Ok((wanted.to_vec(), None));
+    }
+    if o.depth.is_some() {
+        return Err(CurvatureError::OverBudget {
+            depth: wanted_depth,
+            voxels: voxels_at(wanted_depth) as u64,
+            max_voxels: budget,
+        });
+    }
+    let Some(depth) = (1..wanted_depth).rev().find(|&d| fits(d)) else {
+        return Err(CurvatureError::BudgetTooSmall {
+            max_voxels: budget,
+            needed: voxels_at(1).ceil() as u64,
+        });
+    };
+    let depths = scale_depths(radii, relative, o, Some(depth))?;
+    Ok((
+        depths,
+        Some(Coarsening {
+            wanted_depth,
+            wanted_voxels: voxels_at(wanted_depth) as u64,
+            depth,
+        }),
+    ))
+}
+
 /// The octree depth of each scale: the shallowest d with h_d ≤ R / cells_per_radius, where
-/// h_d = L / 2^d and the root side L = 1 + h_D depends on the finest depth D.
+/// h_d = L / 2^d and the root side L = 1 + h_D depends on the finest depth D; no depth finer
+/// than `cap` (the voxel budget's), the scales that would need one get `cap`.
 fn scale_depths(
     radii: &[f64],
     relative: &[f64],
     o: &ControlSphereOptions,
+    cap: Option<u32>,
 ) -> Result<Vec<u32>, CurvatureError> {
     if let Some(d) = o.depth {
         return Ok(vec![d; radii.len()]);
@@ -437,6 +591,7 @@ fn scale_depths(
             depth: finest,
         });
     }
+    let finest = cap.map_or(finest, |c| finest.min(c));
     let root = (1u64 << finest) as f64 / ((1u64 << finest) - 1) as f64;
     Ok(relative
         .iter()
@@ -582,6 +737,7 @@ impl Run<'_> {
             count,
             planes,
             stats,
+            coarsened: false,
         }
     }
 }
