@@ -14,7 +14,9 @@
 //! * [`CurvaturePreservation`]: two per-vertex fields (a curvature or any scalar) compared at
 //!   matching points, each interpolated in its own mesh;
 //! * [`TriangleQuality`]: smallest angles and the share of slivers (no second mesh needed);
-//! * [`render`]: a small software rasterizer, so that results can be looked at side by side.
+//! * [`render`]: a small software rasterizer, so that results can be looked at side by side;
+//! * [`screen`]: image-space fidelity, original and level rendered from 14 fixed views and
+//!   compared by silhouette, depth and FLIP.
 //!
 //! Start with [`Comparison::new`], or [`compare`] for everything at once.
 //!
@@ -33,6 +35,7 @@ mod normals;
 mod quality;
 pub mod render;
 mod sampling;
+pub mod screen;
 
 use curvlod_mesh::Mesh;
 use rayon::prelude::*;
@@ -64,6 +67,12 @@ pub enum MetricsError {
         /// How many vertices the mesh has.
         expected: usize,
     },
+    /// An image-space view size outside 1..=8192 pixels.
+    #[error("view resolution {0} is outside 1..=8192 pixels")]
+    BadResolution(u32),
+    /// FLIP's pixels per degree is not a positive finite number.
+    #[error("pixels per degree must be positive and finite, got {0}")]
+    BadPixelsPerDegree(f32),
 }
 
 /// How to sample and summarize.
