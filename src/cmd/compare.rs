@@ -1,8 +1,9 @@
 //! `curvlod compare`: plain and curvature-guided decimation of one model at several ratios,
 //! and with `--peers` fast-simplification and pymeshlab at the same triangle counts, every
 //! result measured against the input by curvlod-metrics. Writes DIR/report.md,
-//! DIR/report.json, DIR/error.png (error against triangle count) and DIR/pictures.png (the
-//! results side by side).
+//! DIR/report.json, DIR/error.png (error against triangle count), DIR/pictures.png (the
+//! results side by side) and DIR/screen-worst.png (the view where a result looks most
+//! different from the input: input, result, FLIP error map).
 
 mod peers;
 mod pictures;
@@ -13,6 +14,7 @@ use std::time::Instant;
 use anyhow::{bail, Context as _};
 use curvlod_decimate::{simplify, SimplifyOptions, Target};
 use curvlod_mesh::Mesh;
+use curvlod_metrics::screen::{ScreenFidelity, ScreenOptions, ScreenReference};
 use curvlod_metrics::{Comparison, MetricsOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -52,6 +54,10 @@ pub struct Args {
     /// cheapest-first order).
     #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
     pub engine: super::EngineArg,
+    /// The curvature's voxel budget (surface pieces of its lattice). Beyond it the lattice
+    /// is coarsened, with a warning [default: 2^20 plus 1024 per triangle, at most 2^22].
+    #[arg(long, value_name = "N")]
+    pub max_voxels: Option<u64>,
     /// Also run fast-simplification (with and without preserve_border) and pymeshlab's
     /// quadric edge collapse (default, quality and curvature-weighted settings).
     #[arg(long)]
@@ -79,6 +85,10 @@ pub struct Args {
     /// The side of each picture in pixels.
     #[arg(long, default_value_t = 240)]
     pub picture_size: u32,
+    /// The side in pixels of each of the 14 views (6 axes, 8 diagonals) of the image-space
+    /// metric: silhouette mismatch, depth error and FLIP against the input. 0 skips it.
+    #[arg(long, default_value_t = ScreenOptions::default().resolution)]
+    pub screen_resolution: u32,
     /// Also write DIR/pictures-curvature.png, each mesh coloured by its own control-sphere
     /// curvature at the first radius.
     #[arg(long)]
@@ -154,6 +164,8 @@ pub struct Row {
     pub min_angle_degrees: f64,
     /// The share of triangles with a smallest angle under 5°.
     pub sliver_share: f64,
+    /// The image-space metric over the 14 views, unless `--screen-resolution 0`.
+    pub screen: Option<ScreenFidelity>,
 }
 
 /// A simplified mesh before it is measured.
@@ -196,6 +208,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         curvature_weight: args.curvature_weight,
         radius: args.radius.clone(),
         absolute: args.absolute,
+        max_voxels: args.max_voxels,
     }
     .importance(&mesh)?;
     let curvature_seconds = start.elapsed().as_secs_f64();
@@ -261,6 +274,16 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         edge_samples: args.samples,
         ..MetricsOptions::default()
     };
+    let reference = (args.screen_resolution > 0)
+        .then(|| {
+            let options = ScreenOptions {
+                resolution: args.screen_resolution,
+                ..ScreenOptions::default()
+            };
+            ScreenReference::new(&mesh, &options)
+        })
+        .transpose()
+        .context("cannot render the input")?;
     let mut rows = Vec::with_capacity(results.len());
     let mut diagonal = 0.0;
     progress.inc_length(results.len() as u64);
@@ -269,6 +292,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         let comparison = Comparison::new(&mesh, &r.mesh, &options)
             .with_context(|| format!("cannot measure {} at ratio {}", r.method, r.ratio))?;
         let f = comparison.fidelity();
+        let seen = reference.as_ref().map(|s| s.compare(&r.mesh));
         diagonal = f.distances.diagonal;
         let d = f.distances.symmetric_relative();
         rows.push(Row {
@@ -284,6 +308,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
             normal_deviation_p95_degrees: f.normal_deviation.percentile_degrees,
             min_angle_degrees: f.quality.min_angle_degrees,
             sliver_share: f.quality.sliver_share,
+            screen: seen,
         });
         progress.inc(1);
     }
@@ -314,6 +339,19 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         &args.out.join("pictures.png"),
         &pictures::side_by_side(&mesh, &report, &meshes, None, size)?,
     )?;
+    let worst = report
+        .results
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.screen.as_ref().map(|s| (i, s)))
+        .max_by(|a, b| a.1.flip_max.total_cmp(&b.1.flip_max));
+    if let (Some((i, s)), Some(reference)) = (worst, &reference) {
+        let image = reference.difference_image(&results[i].mesh, s.worst_view);
+        write(
+            &args.out.join("screen-worst.png"),
+            &pictures::rgba_png(&image)?,
+        )?;
+    }
     if args.curvature_colors {
         let colors = pictures::CurvatureColors::new(&args.radius, args.absolute, &mesh)?;
         write(
@@ -348,6 +386,12 @@ fn check(args: &Args) -> anyhow::Result<()> {
             args.curvature_weight
         );
     }
+    if args.screen_resolution > 1024 {
+        bail!(
+            "--screen-resolution {} is too large (at most 1024)",
+            args.screen_resolution
+        );
+    }
     if args.picture_size < 16 {
         bail!(
             "--picture-size {} is too small (at least 16)",
@@ -366,15 +410,25 @@ fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 /// The results as a Markdown table, levels in order and methods in the order they ran.
 fn table(report: &Report) -> String {
     let mut out = String::from(
-        "| ratio | method | triangles | seconds | Hausdorff % | mean % | RMS % | normal dev. ° | normal p95 ° | min angle ° | slivers % |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| ratio | method | triangles | seconds | Hausdorff % | mean % | RMS % | normal dev. ° | normal p95 ° | min angle ° | slivers % | silhouette % | depth % | FLIP | FLIP worst |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut rows: Vec<&Row> = report.results.iter().collect();
     // Stable: methods keep their order within a level.
     rows.sort_by(|a, b| b.ratio.total_cmp(&a.ratio));
     for r in rows {
+        let screen = match &r.screen {
+            Some(s) => format!(
+                "{:.3} | {:.4} | {:.4} | {:.4}",
+                s.silhouette_mean * 100.0,
+                s.depth_mean * 100.0,
+                s.flip_mean,
+                s.flip_max
+            ),
+            None => "- | - | - | -".to_string(),
+        };
         out.push_str(&format!(
-            "| {} | {} | {} | {:.3} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {:.2} | {:.2} |\n",
+            "| {} | {} | {} | {:.3} | {:.4} | {:.4} | {:.4} | {:.2} | {:.2} | {:.2} | {:.2} | {screen} |\n",
             r.ratio,
             r.method,
             r.triangles,
@@ -420,7 +474,33 @@ fn markdown(report: &Report) -> String {
          diagonal, from {} random samples per surface plus vertices and {} edge samples.\n\n",
         report.metrics.samples, report.metrics.edge_samples
     ));
+    if let Some(s) = report.results.iter().find_map(|r| r.screen.as_ref()) {
+        out.push_str(&format!(
+            "Image space: each result and the input rendered from 14 views (6 axes, 8 \
+             diagonals) at {0} × {0} pixels, 2 × 2 samples each, Lambert-shaded alike. \
+             Silhouette: the samples only one of the two covers, in percent of the input's; \
+             depth: the mean distance between the visible surfaces where both cover, in \
+             percent of the diagonal; FLIP: the mean perceptual difference at {1} pixels per \
+             degree (0 identical, 1 opposite), over the views and in the worst view. Means over \
+             the 14 views.\n\n",
+            s.resolution, s.pixels_per_degree
+        ));
+    }
     out.push_str(&table(report));
     out.push_str("\n![error against triangles](error.png)\n\n![the results](pictures.png)\n");
+    let worst = report
+        .results
+        .iter()
+        .filter_map(|r| r.screen.as_ref().map(|s| (r, s)))
+        .max_by(|a, b| a.1.flip_max.total_cmp(&b.1.flip_max));
+    if let Some((r, s)) = worst {
+        let d = s.views[s.worst_view].direction;
+        out.push_str(&format!(
+            "\nThe view that differs most: {} at ratio {}, seen from ({:.2}, {:.2}, {:.2}), \
+             mean FLIP {:.4} (input, result, FLIP error map from black to yellow):\n\n\
+             ![worst view](screen-worst.png)\n",
+            r.method, r.ratio, d[0], d[1], d[2], s.flip_max
+        ));
+    }
     out
 }

@@ -50,6 +50,12 @@ pub struct Args {
     /// Radii are in model units.
     #[arg(long)]
     pub absolute: bool,
+    /// The voxel budget: the most surface pieces (triangle-voxel overlaps, estimated before
+    /// voxelizing) the lattice may have; memory and time grow with them (about 90 bytes
+    /// each at the peak). Beyond it the finest depth is lowered until the estimate fits, with
+    /// a warning here and in the JSON [default: 2^20 plus 1024 per triangle, at most 2^22].
+    #[arg(long, value_name = "N")]
+    pub max_voxels: Option<u64>,
     /// Output: `.ply` (binary, one float property per radius), `.csv` (vertex, x, y, z, one
     /// column per radius) or `.glb` (vertex colours: one hue per radius, brighter = more
     /// curved). Undefined values are NaN (black in GLB).
@@ -76,6 +82,8 @@ struct ScaleReport {
     gf_max: f64,
     undefined: usize,
     seconds: f64,
+    /// True when the voxel budget gave this radius a coarser lattice than h <= R/10.
+    coarsened: bool,
 }
 
 #[derive(Serialize)]
@@ -85,6 +93,12 @@ struct Report {
     triangles: usize,
     octree_seconds: f64,
     seconds: f64,
+    /// Surface pieces of the lattice (0 with --exact), their estimate and the budget.
+    voxels: usize,
+    estimated_voxels: u64,
+    max_voxels: u64,
+    /// Set when the voxel budget coarsened the lattice.
+    warning: Option<String>,
     scales: Vec<ScaleReport>,
 }
 
@@ -105,6 +119,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         depth: args.depth,
         exact: args.exact,
         absolute: args.absolute,
+        max_voxels: args.max_voxels,
         ..ControlSphereOptions::default()
     };
     let bar = if ctx.quiet {
@@ -136,6 +151,10 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         triangles: mesh.triangle_count(),
         octree_seconds: field.octree_seconds,
         seconds,
+        voxels: field.voxels,
+        estimated_voxels: field.estimated_voxels,
+        max_voxels: field.max_voxels,
+        warning: field.warning(),
         scales: field
             .scales
             .iter()
@@ -150,9 +169,13 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
                 gf_max: s.stats.max,
                 undefined: s.stats.undefined,
                 seconds: s.stats.seconds,
+                coarsened: s.coarsened,
             })
             .collect(),
     };
+    if let Some(w) = &report.warning {
+        eprintln!("warning: {w}");
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else if !ctx.quiet {

@@ -62,6 +62,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
             curvature_weight: weight,
             radius: vec![0.02, 0.05, 0.1],
             absolute: false,
+            max_voxels: None,
         };
         let options = LodOptions {
             simplify: curvlod_decimate::SimplifyOptions {

@@ -61,6 +61,15 @@ pub struct Args {
     /// Print the levels as JSON.
     #[arg(long)]
     pub json: bool,
+    /// With --json: the side in pixels of the image-space metric's 14 views (silhouette,
+    /// depth, FLIP against the input), per level; each level is also measured at its
+    /// switching size, the bounding sphere's pixels at the coverage where it is first shown
+    /// (at most --screen-max-resolution). 0 skips it.
+    #[arg(long, default_value_t = 256)]
+    pub screen_resolution: u32,
+    /// The largest view side of the switching-size measurement.
+    #[arg(long, default_value_t = 512)]
+    pub screen_max_resolution: u32,
 }
 
 #[derive(Serialize)]
@@ -73,6 +82,9 @@ struct Report<'a> {
     radius: &'a [f64],
     seconds: f64,
     meshes: &'a [curvlod_lod::BundleReport],
+    /// Per source mesh, per level: the image-space metric (`--screen-resolution`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    screen: Vec<Vec<screen::LevelScreen>>,
 }
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
@@ -128,7 +140,13 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
             split.push(path.display().to_string());
         }
     }
+    let screen = if args.json && args.screen_resolution > 0 {
+        screen::measure(&scene, &made, &args)?
+    } else {
+        Vec::new()
+    };
     let report = Report {
+        screen,
         input: args.input.display().to_string(),
         output: args.output.display().to_string(),
         split,
@@ -215,5 +233,93 @@ fn print_table(report: &Report) {
     }
     for s in &report.split {
         println!("wrote {s}");
+    }
+}
+
+/// `lod --json`'s image-space metric per level: at a fixed view size and at the level's own
+/// switching size.
+mod screen {
+    use anyhow::Context as _;
+    use curvlod_io::{Node, Scene, SceneMesh};
+    use curvlod_metrics::screen::{
+        resolution_for_diameter, ScreenOptions, ScreenReference, ScreenSummary,
+    };
+    use serde::Serialize;
+
+    /// One level against its source mesh.
+    #[derive(Serialize)]
+    pub struct LevelScreen {
+        /// At `--screen-resolution`.
+        pub fixed: ScreenSummary,
+        /// The bounding sphere's diameter in pixels at the coverage where this level is first
+        /// shown (the previous level's threshold; the whole viewport for level 0).
+        pub switching_pixels: f64,
+        /// At that size (its view side capped at `--screen-max-resolution`).
+        pub at_switching_size: ScreenSummary,
+    }
+
+    fn merged(mesh: &SceneMesh) -> anyhow::Result<curvlod_mesh::Mesh> {
+        let single = Scene {
+            nodes: vec![Node {
+                mesh: Some(0),
+                ..Node::default()
+            }],
+            roots: vec![0],
+            meshes: vec![mesh.clone()],
+            ..Scene::default()
+        };
+        single
+            .merged_meshes()
+            .context("cannot merge a mesh's primitives")
+    }
+
+    pub fn measure(
+        scene: &Scene,
+        made: &curvlod_lod::Bundle,
+        args: &super::Args,
+    ) -> anyhow::Result<Vec<Vec<LevelScreen>>> {
+        let mut out = Vec::new();
+        for (m, ids) in &made.levels {
+            let coverage: Vec<f32> = made
+                .reports
+                .iter()
+                .find(|r| r.mesh == *m)
+                .map(|r| r.levels.iter().map(|l| l.coverage).collect())
+                .unwrap_or_default();
+            let original = merged(&scene.meshes[*m])?;
+            let options = ScreenOptions {
+                resolution: args.screen_resolution,
+                ..ScreenOptions::default()
+            };
+            let fixed = ScreenReference::new(&original, &options)
+                .with_context(|| format!("cannot render mesh {m}"))?;
+            let mut levels = Vec::new();
+            for (k, &id) in ids.iter().enumerate() {
+                let level = merged(&made.scene.meshes[id])?;
+                let shown_from = match k {
+                    0 => 1.0,
+                    _ => coverage.get(k - 1).map_or(1.0, |&c| c as f64),
+                };
+                let switching_pixels =
+                    args.resolution as f64 * (4.0 * shown_from / std::f64::consts::PI).sqrt();
+                let at = |resolution| {
+                    let options = ScreenOptions {
+                        resolution,
+                        ..ScreenOptions::default()
+                    };
+                    ScreenReference::new(&original, &options)
+                        .map(|r| r.compare(&level).summary())
+                        .with_context(|| format!("cannot render mesh {m}"))
+                };
+                levels.push(LevelScreen {
+                    fixed: fixed.compare(&level).summary(),
+                    switching_pixels,
+                    at_switching_size: at(resolution_for_diameter(switching_pixels)
+                        .min(args.screen_max_resolution.max(1)))?,
+                });
+            }
+            out.push(levels);
+        }
+        Ok(out)
     }
 }

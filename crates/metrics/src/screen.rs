@@ -143,6 +143,49 @@ pub struct ScreenFidelity {
     pub worst_view: usize,
 }
 
+/// [`ScreenFidelity`] without the per-view entries.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ScreenSummary {
+    /// The side of each view in pixels.
+    pub resolution: u32,
+    /// Mean silhouette mismatch over the views.
+    pub silhouette_mean: f64,
+    /// Largest silhouette mismatch.
+    pub silhouette_max: f64,
+    /// Mean of the views' mean depth errors (relative to the diagonal).
+    pub depth_mean: f64,
+    /// Largest depth error in any view.
+    pub depth_max: f64,
+    /// Mean of the views' mean FLIP.
+    pub flip_mean: f64,
+    /// Largest mean FLIP of a view.
+    pub flip_max: f64,
+    /// The view with the largest mean FLIP, in [`view_directions`] order.
+    pub worst_view: usize,
+}
+
+impl ScreenFidelity {
+    /// The summaries alone.
+    pub fn summary(&self) -> ScreenSummary {
+        ScreenSummary {
+            resolution: self.resolution,
+            silhouette_mean: self.silhouette_mean,
+            silhouette_max: self.silhouette_max,
+            depth_mean: self.depth_mean,
+            depth_max: self.depth_max,
+            flip_mean: self.flip_mean,
+            flip_max: self.flip_max,
+            worst_view: self.worst_view,
+        }
+    }
+}
+
+/// The view side at which the original's bounding sphere spans `pixels` pixels across, as
+/// [`screen_fidelity`] frames it (at least 1).
+pub fn resolution_for_diameter(pixels: f64) -> u32 {
+    (pixels / (1.0 - 2.0 * MARGIN)).round().clamp(1.0, 8192.0) as u32
+}
+
 /// An orthographic view that frames a sphere.
 #[derive(Clone, Copy, Debug)]
 struct View {
@@ -198,16 +241,18 @@ impl View {
     }
 }
 
-/// One mesh seen from one view, per sample: depth towards the eye (−∞ where empty) and grey.
+/// One mesh seen from one view, per sample: depth towards the eye (−∞ where empty) and grey,
+/// in f32 to halve the memory of a kept reference (the depth relative to the view centre
+/// keeps 7 digits).
 struct Frame {
     side: u32,
-    depth: Vec<f64>,
-    grey: Vec<f64>,
+    depth: Vec<f32>,
+    grey: Vec<f32>,
 }
 
 impl Frame {
     fn covered(&self, i: usize) -> bool {
-        self.depth[i] > f64::NEG_INFINITY
+        self.depth[i] > f32::NEG_INFINITY
     }
 
     /// The frame box-filtered to pixels, as 8-bit sRGB grey.
@@ -221,7 +266,7 @@ impl Frame {
                 for sy in 0..SUPERSAMPLING {
                     for sx in 0..SUPERSAMPLING {
                         let at = (y * SUPERSAMPLING + sy) * self.side + x * SUPERSAMPLING + sx;
-                        sum += self.grey[at as usize];
+                        sum += self.grey[at as usize] as f64;
                     }
                 }
                 let v = (srgb(sum / n) * 255.0).round().clamp(0.0, 255.0) as u8;
@@ -269,7 +314,7 @@ fn corner_normals(mesh: &Mesh) -> Vec<[DVec3; 3]> {
 fn rasterize(mesh: &Mesh, normals: &[[DVec3; 3]], view: &View) -> Frame {
     let side = view.side;
     let mut depth = vec![f64::NEG_INFINITY; (side * side) as usize];
-    let mut grey = vec![0.0f64; (side * side) as usize];
+    let mut grey = vec![0.0f32; (side * side) as usize];
     let light = view.light();
     let positions = mesh.positions();
     for (t, tri) in mesh.triangles().iter().enumerate() {
@@ -316,11 +361,15 @@ fn rasterize(mesh: &Mesh, normals: &[[DVec3; 3]], view: &View) -> Frame {
                 }
                 depth[at] = z;
                 let normal = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]).normalize_or(face);
-                grey[at] = SURFACE * (AMBIENT + (1.0 - AMBIENT) * normal.dot(light).abs());
+                grey[at] = (SURFACE * (AMBIENT + (1.0 - AMBIENT) * normal.dot(light).abs())) as f32;
             }
         }
     }
-    Frame { side, depth, grey }
+    Frame {
+        side,
+        depth: depth.into_iter().map(|d| d as f32).collect(),
+        grey,
+    }
 }
 
 /// The framing every view of one comparison shares: the original's bounding sphere (the
@@ -334,19 +383,12 @@ fn framing(original: &Mesh) -> Result<(DVec3, f64, f64), MetricsError> {
 }
 
 /// What one view compares, before FLIP.
-struct Pair {
-    original: Frame,
+struct Pair<'a> {
+    original: &'a Frame,
     level: Frame,
 }
 
-impl Pair {
-    fn new(original: &Mesh, level: &Mesh, normals: [&[[DVec3; 3]]; 2], view: &View) -> Pair {
-        Pair {
-            original: rasterize(original, normals[0], view),
-            level: rasterize(level, normals[1], view),
-        }
-    }
-
+impl Pair<'_> {
     fn flip(&self, pixels_per_degree: f32) -> nv_flip::FlipImageFloat {
         let side = self.original.side / SUPERSAMPLING;
         let reference = nv_flip::FlipImageRgb8::with_data(side, side, &self.original.to_srgb8());
@@ -366,7 +408,8 @@ impl Pair {
                 only += 1;
             } else if a {
                 both += 1;
-                let d = (self.original.depth[i] - self.level.depth[i]).abs() / diagonal;
+                let d =
+                    (self.original.depth[i] as f64 - self.level.depth[i] as f64).abs() / diagonal;
                 depth_sum += d;
                 depth_max = depth_max.max(d);
             }
@@ -394,83 +437,118 @@ impl Pair {
     }
 }
 
-/// Renders `original` and `level` from the 14 views and compares them.
+/// The original's 14 renders, made once and compared with any number of levels.
+pub struct ScreenReference {
+    options: ScreenOptions,
+    center: DVec3,
+    radius: f64,
+    diagonal: f64,
+    frames: Vec<Frame>,
+}
+
+impl ScreenReference {
+    /// Renders `original` from the 14 views.
+    pub fn new(original: &Mesh, options: &ScreenOptions) -> Result<ScreenReference, MetricsError> {
+        check(options)?;
+        let (center, radius, diagonal) = framing(original)?;
+        let normals = corner_normals(original);
+        let frames = view_directions()
+            .par_iter()
+            .map(|&d| {
+                let view = View::new(d, center, radius, options.resolution);
+                rasterize(original, &normals, &view)
+            })
+            .collect();
+        Ok(ScreenReference {
+            options: *options,
+            center,
+            radius,
+            diagonal,
+            frames,
+        })
+    }
+
+    fn pair(&self, level: &Mesh, normals: &[[DVec3; 3]], k: usize) -> Pair<'_> {
+        let d = view_directions()[k];
+        let view = View::new(d, self.center, self.radius, self.options.resolution);
+        Pair {
+            original: &self.frames[k],
+            level: rasterize(level, normals, &view),
+        }
+    }
+
+    /// `level` rendered from the same views and compared with the original.
+    pub fn compare(&self, level: &Mesh) -> ScreenFidelity {
+        let normals = corner_normals(level);
+        let directions = view_directions();
+        let views: Vec<ViewFidelity> = (0..VIEW_COUNT)
+            .into_par_iter()
+            .map(|k| {
+                self.pair(level, &normals, k).fidelity(
+                    directions[k],
+                    self.diagonal,
+                    self.options.pixels_per_degree,
+                )
+            })
+            .collect();
+        let n = views.len() as f64;
+        let max = |f: fn(&ViewFidelity) -> f64| views.iter().map(f).fold(0.0f64, f64::max);
+        let mean = |f: fn(&ViewFidelity) -> f64| views.iter().map(f).sum::<f64>() / n;
+        let flip_max = max(|v| v.flip_mean);
+        ScreenFidelity {
+            resolution: self.options.resolution,
+            pixels_per_degree: self.options.pixels_per_degree,
+            silhouette_mean: mean(|v| v.silhouette_mismatch),
+            silhouette_max: max(|v| v.silhouette_mismatch),
+            depth_mean: mean(|v| v.depth_mean),
+            depth_max: max(|v| v.depth_max),
+            flip_mean: mean(|v| v.flip_mean),
+            flip_max,
+            worst_view: views
+                .iter()
+                .position(|v| v.flip_mean == flip_max)
+                .unwrap_or(0),
+            views,
+        }
+    }
+
+    /// View `view` (modulo 14) side by side: the original, `level`, and FLIP's error map
+    /// (magma: black is no difference, yellow the largest), each `resolution` pixels square.
+    pub fn difference_image(&self, level: &Mesh, view: usize) -> RgbaImage {
+        let pair = self.pair(level, &corner_normals(level), view % VIEW_COUNT);
+        let error = pair
+            .flip(self.options.pixels_per_degree)
+            .apply_color_lut(&nv_flip::magma_lut())
+            .to_vec();
+        let panels = [pair.original.to_srgb8(), pair.level.to_srgb8(), error];
+        let side = self.options.resolution as usize;
+        let width = 3 * side;
+        let mut pixels = Vec::with_capacity(width * side * 4);
+        for y in 0..side {
+            for panel in &panels {
+                for x in 0..side {
+                    let at = (y * side + x) * 3;
+                    pixels.extend_from_slice(&panel[at..at + 3]);
+                    pixels.push(255);
+                }
+            }
+        }
+        RgbaImage {
+            width: width as u32,
+            height: side as u32,
+            pixels,
+        }
+    }
+}
+
+/// Renders `original` and `level` from the 14 views and compares them (to compare several
+/// levels with one original, make one [`ScreenReference`]).
 pub fn screen_fidelity(
     original: &Mesh,
     level: &Mesh,
     options: &ScreenOptions,
 ) -> Result<ScreenFidelity, MetricsError> {
-    check(options)?;
-    let (center, radius, diagonal) = framing(original)?;
-    let normals = [corner_normals(original), corner_normals(level)];
-    let views: Vec<ViewFidelity> = view_directions()
-        .par_iter()
-        .map(|&d| {
-            let view = View::new(d, center, radius, options.resolution);
-            Pair::new(original, level, [&normals[0], &normals[1]], &view).fidelity(
-                d,
-                diagonal,
-                options.pixels_per_degree,
-            )
-        })
-        .collect();
-    let n = views.len() as f64;
-    let max = |f: fn(&ViewFidelity) -> f64| views.iter().map(f).fold(0.0f64, f64::max);
-    let mean = |f: fn(&ViewFidelity) -> f64| views.iter().map(f).sum::<f64>() / n;
-    let flip_max = max(|v| v.flip_mean);
-    Ok(ScreenFidelity {
-        resolution: options.resolution,
-        pixels_per_degree: options.pixels_per_degree,
-        silhouette_mean: mean(|v| v.silhouette_mismatch),
-        silhouette_max: max(|v| v.silhouette_mismatch),
-        depth_mean: mean(|v| v.depth_mean),
-        depth_max: max(|v| v.depth_max),
-        flip_mean: mean(|v| v.flip_mean),
-        flip_max,
-        worst_view: views
-            .iter()
-            .position(|v| v.flip_mean == flip_max)
-            .unwrap_or(0),
-        views,
-    })
-}
-
-/// One view side by side: the original, the level, and FLIP's error map (magma: black is no
-/// difference, yellow the largest), each `resolution` pixels square.
-pub fn difference_image(
-    original: &Mesh,
-    level: &Mesh,
-    view: usize,
-    options: &ScreenOptions,
-) -> Result<RgbaImage, MetricsError> {
-    check(options)?;
-    let (center, radius, _) = framing(original)?;
-    let d = view_directions()[view % VIEW_COUNT];
-    let v = View::new(d, center, radius, options.resolution);
-    let normals = [corner_normals(original), corner_normals(level)];
-    let pair = Pair::new(original, level, [&normals[0], &normals[1]], &v);
-    let error = pair
-        .flip(options.pixels_per_degree)
-        .apply_color_lut(&nv_flip::magma_lut())
-        .to_vec();
-    let panels = [pair.original.to_srgb8(), pair.level.to_srgb8(), error];
-    let side = options.resolution as usize;
-    let width = 3 * side;
-    let mut pixels = Vec::with_capacity(width * side * 4);
-    for y in 0..side {
-        for panel in &panels {
-            for x in 0..side {
-                let at = (y * side + x) * 3;
-                pixels.extend_from_slice(&panel[at..at + 3]);
-                pixels.push(255);
-            }
-        }
-    }
-    Ok(RgbaImage {
-        width: width as u32,
-        height: side as u32,
-        pixels,
-    })
+    Ok(ScreenReference::new(original, options)?.compare(level))
 }
 
 fn check(options: &ScreenOptions) -> Result<(), MetricsError> {
@@ -590,8 +668,9 @@ mod tests {
         assert!(a.flip_mean > 0.0 && a.silhouette_mean > 0.0);
         let worst = &a.views[a.worst_view];
         assert_eq!(worst.flip_mean, a.flip_max);
-        let image =
-            difference_image(&original, &level, a.worst_view, &ScreenOptions::default()).unwrap();
+        let reference = ScreenReference::new(&original, &ScreenOptions::default()).unwrap();
+        assert_eq!(reference.compare(&level), a);
+        let image = reference.difference_image(&level, a.worst_view);
         assert_eq!((image.width, image.height), (3 * 256, 256));
     }
 

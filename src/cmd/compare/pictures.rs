@@ -25,19 +25,34 @@ const PIXELS_PER_TRIANGLE_FOR_EDGES: u32 = 40;
 type Measure = fn(&super::Row) -> f64;
 
 /// The error plot: symmetric Hausdorff and RMS distance against the triangle count, one line
-/// per method, both axes logarithmic.
+/// per method, both axes logarithmic, and the mean FLIP over the 14 views when it was measured.
 pub fn error_plot(report: &Report) -> anyhow::Result<Vec<u8>> {
-    let (width, height) = (1200u32, 520u32);
+    let mut measures: Vec<(&str, Measure, &str)> = vec![
+        (
+            "symmetric Hausdorff distance",
+            |r| r.hausdorff * 100.0,
+            "% of the bounding-box diagonal",
+        ),
+        (
+            "symmetric RMS distance",
+            |r| r.rms * 100.0,
+            "% of the bounding-box diagonal",
+        ),
+    ];
+    if report.results.iter().any(|r| r.screen.is_some()) {
+        measures.push((
+            "image space: mean FLIP, 14 views",
+            |r| r.screen.as_ref().map_or(0.0, |s| s.flip_mean),
+            "FLIP (0 = identical)",
+        ));
+    }
+    let (width, height) = (600 * measures.len() as u32, 520u32);
     let mut buffer = vec![255u8; (width * height * 3) as usize];
     let methods = methods(report);
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (width, height)).into_drawing_area();
-        let panels = root.split_evenly((1, 2));
-        let measures: [(&str, Measure); 2] = [
-            ("symmetric Hausdorff distance", |r| r.hausdorff),
-            ("symmetric RMS distance", |r| r.rms),
-        ];
-        for (panel, (title, measure)) in panels.iter().zip(measures) {
+        let panels = root.split_evenly((1, measures.len()));
+        for (panel, (title, measure, unit)) in panels.iter().zip(measures) {
             // Log axes cannot show 0 (a perfect result on a flat part): such points are left
             // out of the lines rather than invented.
             let points = |method: &str| -> Vec<(f64, f64)> {
@@ -45,7 +60,7 @@ pub fn error_plot(report: &Report) -> anyhow::Result<Vec<u8>> {
                     .results
                     .iter()
                     .filter(|r| r.method == method && measure(r) > 0.0 && r.triangles > 0)
-                    .map(|r| (r.triangles as f64, measure(r) * 100.0))
+                    .map(|r| (r.triangles as f64, measure(r)))
                     .collect()
             };
             let all: Vec<(f64, f64)> = methods.iter().flat_map(|m| points(m)).collect();
@@ -74,7 +89,7 @@ pub fn error_plot(report: &Report) -> anyhow::Result<Vec<u8>> {
                 .x_label_formatter(&|x| significant(*x))
                 .y_label_formatter(&|y| significant(*y))
                 .x_desc("triangles")
-                .y_desc("% of the bounding-box diagonal")
+                .y_desc(unit)
                 .draw()?;
             for (i, method) in methods.iter().enumerate() {
                 let color = Palette99::pick(i).to_rgba();
@@ -280,6 +295,16 @@ fn methods(report: &Report) -> Vec<String> {
 }
 
 /// An RGB buffer as PNG bytes, compressed hard: the pictures are meant to be committed.
+/// An RGBA image of the rasterizer as PNG bytes (opaque: the alpha is dropped).
+pub fn rgba_png(image: &curvlod_metrics::render::RgbaImage) -> anyhow::Result<Vec<u8>> {
+    let rgb = image
+        .pixels
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    png(image.width, image.height, rgb)
+}
+
 fn png(width: u32, height: u32, rgb: Vec<u8>) -> anyhow::Result<Vec<u8>> {
     let mut bytes = Vec::new();
     PngEncoder::new_with_quality(
