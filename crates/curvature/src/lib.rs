@@ -33,6 +33,17 @@
 //! * exact ([`ControlSphereOptions::exact`]): the h → 0 limit of the same measure, integrating
 //!   over the triangles clipped to each ball. The reference, and the way to small R.
 //!
+//! # Memory: the voxel budget
+//! The lattice's memory and time grow with the surface pieces (triangle-cell overlaps) at the
+//! finest depth, that is with the area over h², not with the mesh: a soup of 100 large
+//! triangles at R = 0.02 makes 5.7 million. Before voxelizing, the pieces are estimated from
+//! the triangles (projected area, outline and count; within 1 % on scans and soups), and when
+//! the estimate exceeds [`ControlSphereOptions::max_voxels`] (default
+//! [`default_max_voxels`]: 2^20 plus 1024 per triangle, at most 2^22) the finest depth is
+//! lowered until it fits. [`CurvatureField::coarsened`] and [`CurvatureField::warning`] say
+//! so, and [`ScaleField::coarsened`] marks the scales whose h then exceeds R / 10. Within the
+//! budget nothing changes, bit for bit.
+//!
 //! Several radii in one call share one octree. [`CurvatureField::importance`] combines the
 //! scales into one weight per vertex for the decimator. Output is the same bit for bit at any
 //! thread count (vertices are independent and every sum is exact, see `grid`).
