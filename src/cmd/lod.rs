@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::ArgGroup;
-use curvlod_batch::{lod_model, LodJob, LodReport, Stage};
+use curvlod_batch::{lod_model_then, LodJob, LodReport, Stage};
 use curvlod_io::Scene;
 use curvlod_lod::{bundle, Bundle, LodOptions};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -35,6 +35,24 @@ pub struct Args {
     /// Print the levels as JSON.
     #[arg(long)]
     pub json: bool,
+    /// With --json: the side in pixels of the image-space metric's 14 views (silhouette,
+    /// depth, FLIP against the input), per level; each level is also measured at its
+    /// switching size, the bounding sphere's pixels at the coverage where it is first shown
+    /// (at most --screen-max-resolution). 0 skips it.
+    #[arg(long, default_value_t = 256)]
+    pub screen_resolution: u32,
+    /// The largest view side of the switching-size measurement.
+    #[arg(long, default_value_t = 512)]
+    pub screen_max_resolution: u32,
+}
+
+/// `lod --json`: the chain's report and, per source mesh and level, the image-space metric.
+#[derive(serde::Serialize)]
+struct JsonReport<'a> {
+    #[serde(flatten)]
+    report: &'a LodReport,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    screen: Vec<Vec<screen::LevelScreen>>,
 }
 
 /// What decides a LOD chain: shared by `lod` and `batch`.
@@ -89,7 +107,8 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     curvlod_batch::check_output(&args.input, &args.output)?;
     let model = input::load(&args.input)?;
     let bar = progress_bar(ctx.quiet || args.json);
-    let report = lod_model(
+    let mut screen = Vec::new();
+    let report = lod_model_then(
         &model,
         &args.input,
         &args.output,
@@ -102,6 +121,12 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
                 bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
             }
         },
+        &mut |scene, made| {
+            if args.json && args.screen_resolution > 0 {
+                screen = screen::measure(scene, made, &args)?;
+            }
+            Ok(())
+        },
     )?;
     bar.finish_and_clear();
     if !ctx.quiet {
@@ -110,7 +135,11 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let json = JsonReport {
+            report: &report,
+            screen,
+        };
+        println!("{}", serde_json::to_string_pretty(&json)?);
     } else if !ctx.quiet {
         print_table(&report);
     }
@@ -182,5 +211,93 @@ fn print_table(report: &LodReport) {
     }
     for s in &report.split {
         println!("wrote {s}");
+    }
+}
+
+/// `lod --json`'s image-space metric per level: at a fixed view size and at the level's own
+/// switching size.
+mod screen {
+    use anyhow::Context as _;
+    use curvlod_io::{Node, Scene, SceneMesh};
+    use curvlod_metrics::screen::{
+        resolution_for_diameter, ScreenOptions, ScreenReference, ScreenSummary,
+    };
+    use serde::Serialize;
+
+    /// One level against its source mesh.
+    #[derive(Serialize)]
+    pub struct LevelScreen {
+        /// At `--screen-resolution`.
+        pub fixed: ScreenSummary,
+        /// The bounding sphere's diameter in pixels at the coverage where this level is first
+        /// shown (the previous level's threshold; the whole viewport for level 0).
+        pub switching_pixels: f64,
+        /// At that size (its view side capped at `--screen-max-resolution`).
+        pub at_switching_size: ScreenSummary,
+    }
+
+    fn merged(mesh: &SceneMesh) -> anyhow::Result<curvlod_mesh::Mesh> {
+        let single = Scene {
+            nodes: vec![Node {
+                mesh: Some(0),
+                ..Node::default()
+            }],
+            roots: vec![0],
+            meshes: vec![mesh.clone()],
+            ..Scene::default()
+        };
+        single
+            .merged_meshes()
+            .context("cannot merge a mesh's primitives")
+    }
+
+    pub fn measure(
+        scene: &Scene,
+        made: &curvlod_lod::Bundle,
+        args: &super::Args,
+    ) -> anyhow::Result<Vec<Vec<LevelScreen>>> {
+        let mut out = Vec::new();
+        for (m, ids) in &made.levels {
+            let coverage: Vec<f32> = made
+                .reports
+                .iter()
+                .find(|r| r.mesh == *m)
+                .map(|r| r.levels.iter().map(|l| l.coverage).collect())
+                .unwrap_or_default();
+            let original = merged(&scene.meshes[*m])?;
+            let options = ScreenOptions {
+                resolution: args.screen_resolution,
+                ..ScreenOptions::default()
+            };
+            let fixed = ScreenReference::new(&original, &options)
+                .with_context(|| format!("cannot render mesh {m}"))?;
+            let mut levels = Vec::new();
+            for (k, &id) in ids.iter().enumerate() {
+                let level = merged(&made.scene.meshes[id])?;
+                let shown_from = match k {
+                    0 => 1.0,
+                    _ => coverage.get(k - 1).map_or(1.0, |&c| c as f64),
+                };
+                let switching_pixels =
+                    args.lod.resolution as f64 * (4.0 * shown_from / std::f64::consts::PI).sqrt();
+                let at = |resolution| {
+                    let options = ScreenOptions {
+                        resolution,
+                        ..ScreenOptions::default()
+                    };
+                    ScreenReference::new(&original, &options)
+                        .map(|r| r.compare(&level).summary())
+                        .with_context(|| format!("cannot render mesh {m}"))
+                };
+                levels.push(LevelScreen {
+                    fixed: fixed.compare(&level).summary(),
+                    switching_pixels,
+                    at_switching_size: at(resolution_for_diameter(switching_pixels)
+                        .min(args.screen_max_resolution.max(1)))?,
+                });
+            }
+            out.push(levels);
+        }
+        Ok(out)
     }
 }

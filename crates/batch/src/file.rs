@@ -96,6 +96,19 @@ pub fn lod_model(
     job: &LodJob,
     stage: &mut dyn FnMut(Stage),
 ) -> anyhow::Result<LodReport> {
+    lod_model_then(model, input, output, job, stage, &mut |_, _| Ok(()))
+}
+
+/// [`lod_model`], handing the scene and the bundle to `then` once they are written (for
+/// measurements that need the meshes themselves, such as `lod --json`'s image-space metric).
+pub fn lod_model_then(
+    model: &Model,
+    input: &Path,
+    output: &Path,
+    job: &LodJob,
+    stage: &mut dyn FnMut(Stage),
+    then: &mut dyn FnMut(&curvlod_io::Scene, &curvlod_lod::Bundle) -> anyhow::Result<()>,
+) -> anyhow::Result<LodReport> {
     let base_dir = input.parent().unwrap_or(Path::new("."));
     let (scene, warnings) = curvlod_io::scene_of(model, base_dir)
         .with_context(|| format!("cannot make a glTF scene of {}", input.display()))?;
@@ -121,6 +134,7 @@ pub fn lod_model(
             split.push(path.display().to_string());
         }
     }
+    then(&scene, &made)?;
     Ok(LodReport {
         input: input.display().to_string(),
         output: output.display().to_string(),
