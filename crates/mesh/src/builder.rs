@@ -289,6 +289,9 @@ pub(crate) fn weld_positions(positions: &[Vec3], weld: Weld) -> (Vec<Vec3>, Vec<
         }
         Weld::Epsilon(eps) => {
             let eps = eps.max(f32::MIN_POSITIVE);
+            // Far from the origin (or for a tiny eps) cells saturate at the i32 range; they
+            // stay correct, since a match is decided by the distance, and the neighbours of
+            // a saturated cell wrap instead of overflowing.
             let cell = |p: Vec3| (p / eps).floor().as_ivec3();
             let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
             let mut unique: Vec<Vec3> = Vec::new();
@@ -300,7 +303,9 @@ pub(crate) fn weld_positions(positions: &[Vec3], weld: Weld) -> (Vec<Vec3>, Vec<
                     'search: for dz in -1..=1 {
                         for dy in -1..=1 {
                             for dx in -1..=1 {
-                                if let Some(list) = grid.get(&(c + glam::IVec3::new(dx, dy, dz))) {
+                                if let Some(list) =
+                                    grid.get(&c.wrapping_add(glam::IVec3::new(dx, dy, dz)))
+                                {
                                     for &u in list {
                                         if (unique[u as usize] - p).abs().max_element() <= eps {
                                             found = Some(u);
@@ -379,6 +384,17 @@ mod tests {
         b.add_vertex(Vec3::new(0.0, 0.0, 0.0));
         b.add_vertex(Vec3::new(0.0005, 0.0, 0.0));
         b.add_vertex(Vec3::new(0.01, 0.0, 0.0));
+        assert_eq!(b.build().unwrap().vertex_count(), 2);
+    }
+
+    #[test]
+    fn epsilon_weld_far_from_the_origin_does_not_overflow() {
+        // Found by fuzzing (fuzz/regressions/simplify): p / eps saturated at i32::MAX and
+        // the neighbour cell's index overflowed.
+        let mut b = MeshBuilder::new().weld(Weld::Epsilon(1e-30));
+        b.add_vertex(Vec3::new(3e38, -3e38, 0.0));
+        b.add_vertex(Vec3::new(3e38, -3e38, 0.0));
+        b.add_vertex(Vec3::new(-3e38, 3e38, 1.0));
         assert_eq!(b.build().unwrap().vertex_count(), 2);
     }
 

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Runs the fuzz targets one after another, each for SECONDS (default 1800), cycling until
+# stopped or for ROUNDS rounds (default: forever). One job at a time, at the lowest priority.
+#   fuzz/cycle.sh [SECONDS] [ROUNDS]
+# Corpora live in fuzz/corpus/<target>/ (not committed); the readers' corpora are seeded with
+# the small meshes of ../shared/meshes (or $CURVLOD_SHARED/meshes) and fuzz/seeds/<target>/.
+# Logs go to $FUZZ_LOGS (default fuzz/logs)/<target>.log, and one line per run to
+# $FUZZ_LOGS/runs.tsv: target, start, end (UTC), seconds, libFuzzer's exit code.
+set -uo pipefail
+cd "$(dirname "$0")"
+seconds=${1:-1800}
+rounds=${2:-0}
+logs=${FUZZ_LOGS:-$PWD/logs}
+shared=${CURVLOD_SHARED:-$PWD/../../shared}/meshes
+mkdir -p "$logs" artifacts
+targets=(${FUZZ_TARGETS:-read_gltf read_ply read_obj read_glb simplify lod_bundle curvature read_stl read_off})
+RUSTC_BOOTSTRAP=1 nice -n 19 cargo fuzz build -s none >>"$logs/build.log" 2>&1 || {
+    echo "cargo fuzz build failed; see $logs/build.log" >&2
+    exit 1
+}
+bin=target/x86_64-unknown-linux-gnu/release
+
+seed() {
+    local t=$1 ext=${1#read_}
+    mkdir -p "corpus/$t"
+    [ -d "seeds/$t" ] && cp -n seeds/"$t"/* "corpus/$t/" 2>/dev/null
+    case $t in read_*) ;; *) return ;; esac
+    [ -d "$shared" ] || return
+    # Small files only: mutation is fast on small inputs, and every format's features show
+    # up in small files too.
+    find "$shared" -type f -iname "*.$ext" -size -32k | while read -r f; do
+        cp -n "$f" "corpus/$t/$(sha1sum "$f" | cut -c1-16).$ext"
+    done
+}
+
+round=0
+while [ "$rounds" = 0 ] || [ "$round" -lt "$rounds" ]; do
+    for t in "${targets[@]}"; do
+        seed "$t"
+        mkdir -p "artifacts/$t"
+        start=$(date -u +%FT%TZ)
+        s0=$(date +%s)
+        # The working directory is an empty folder: files that glTF and OBJ inputs name are
+        # looked up there.
+        mkdir -p "cwd/$t"
+        (cd "cwd/$t" && nice -n 19 "../../$bin/$t" -max_total_time="$seconds" -rss_limit_mb=2048 \
+            -timeout=1 -artifact_prefix="../../artifacts/$t/" -print_final_stats=1 \
+            "../../corpus/$t") >>"$logs/$t.log" 2>&1
+        rc=$?
+        printf '%s\t%s\t%s\t%s\t%s\n' "$t" "$start" "$(date -u +%FT%TZ)" "$(( $(date +%s) - s0 ))" "$rc" >>"$logs/runs.tsv"
+    done
+    round=$((round + 1))
+done
