@@ -57,7 +57,29 @@ pub fn load(input: &Path) -> anyhow::Result<Model> {
             mesh,
         ));
     }
-    curvlod_io::read(input).with_context(|| format!("cannot read {}", input.display()))
+    let model =
+        curvlod_io::read(input).with_context(|| format!("cannot read {}", input.display()))?;
+    for w in &model.warnings {
+        eprintln!("warning: {}: {w}", input.display());
+    }
+    Ok(model)
+}
+
+/// [`load`], then refuses a model without a surface: one whose every triangle has zero area
+/// (the welded positions coincide or are collinear). `simplify`, `lod`, `curvature` and
+/// `compare` all refuse such a model with this one message, rather than write a file without
+/// triangles (which no reader accepts) or fail later on a measure that needs area.
+pub fn load_surface(input: &Path) -> anyhow::Result<Model> {
+    let model = load(input)?;
+    let mesh = &model.mesh;
+    if !(0..mesh.triangle_count()).any(|t| mesh.face_area(t) > 0.0) {
+        bail!(
+            "cannot use {}: all {} of its triangles are degenerate (zero area), so it has no surface to simplify, measure or bundle",
+            input.display(),
+            mesh.triangle_count()
+        );
+    }
+    Ok(model)
 }
 
 /// Fails when writing `output` would overwrite `input`.

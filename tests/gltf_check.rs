@@ -7,6 +7,16 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
+/// which has every tool and ../shared, what is missing is a failure instead.
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -118,7 +128,9 @@ fn check(glb: &Path, levels: usize, materials: usize) {
 #[test]
 fn lod_glbs_pass_the_validator_and_load_every_level_in_babylon() {
     if let Some(why) = missing_tools() {
-        eprintln!("skipping the glTF-Validator and Babylon.js check: {why}");
+        skip(&format!(
+            "skipping the glTF-Validator and Babylon.js check: {why}"
+        ));
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -141,7 +153,7 @@ fn lod_glbs_pass_the_validator_and_load_every_level_in_babylon() {
     }
 
     let Some(shared) = shared() else {
-        eprintln!("skipping the textured glTF and OBJ inputs: ../shared/meshes not found");
+        skip("skipping the textured glTF and OBJ inputs: ../shared/meshes not found");
         return;
     };
     let meshes = shared.join("meshes");

@@ -24,6 +24,16 @@ use std::process::Command;
 use curvlod_mesh::{shapes, Mesh, Vec3};
 use serde_json::Value;
 
+/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
+/// which has every tool and ../shared, what is missing is a failure instead.
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
 /// Distances compare's at most this factor over the better pymeshlab setting.
 const PYMESHLAB_FACTOR: f64 = 1.1;
 
@@ -183,10 +193,10 @@ fn peers_ready() -> bool {
     }
     let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".to_string());
     if Command::new(&python).arg("--version").output().is_err() {
-        eprintln!(
+        skip(&format!(
             "SKIPPED peers_check: no `{python}` on this machine, so the peers \
              (fast-simplification, pymeshlab) cannot be installed; install Python 3.9+ with venv"
-        );
+        ));
         return false;
     }
     let status = Command::new("bash")
@@ -253,10 +263,10 @@ fn cases(dir: &Path) -> Vec<(String, PathBuf, &'static str)> {
         }
     }
     if !missing.is_empty() {
-        eprintln!(
+        skip(&format!(
             "peers_check: scans not found, not checked: {}",
             missing.join(", ")
-        );
+        ));
     }
     out
 }

@@ -179,7 +179,7 @@ pub struct Simplification {
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     check(&args)?;
-    let model = input::load(&args.input)?;
+    let model = input::load_surface(&args.input)?;
     // Geometry only: attribute quadrics would make curvlod trade distance for shading that
     // the peers do not see, and seams would split the peers' input along them.
     let mesh = Mesh::from_triangles(

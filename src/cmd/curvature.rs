@@ -107,7 +107,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         input::check_not_input(&args.input, out)?;
         extension(out)?;
     }
-    let model = input::load(&args.input)?;
+    let model = input::load_surface(&args.input)?;
     let mesh = &model.mesh;
     let options = ControlSphereOptions {
         w1: args.w1,

@@ -105,7 +105,7 @@ impl LodFlags {
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     curvlod_batch::check_output(&args.input, &args.output)?;
-    let model = input::load(&args.input)?;
+    let model = input::load_surface(&args.input)?;
     let bar = progress_bar(ctx.quiet || args.json);
     let mut screen = Vec::new();
     let report = lod_model_then(

@@ -84,7 +84,7 @@ struct Report {
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     input::check_not_input(&args.input, &args.output)?;
     let format = OutputFormat::of(&args.output)?;
-    let model = input::load(&args.input)?;
+    let model = input::load_surface(&args.input)?;
     let mesh = &model.mesh;
     let started = Instant::now();
     let importance = args.curvature.importance(mesh)?;

@@ -8,19 +8,29 @@
 
 use std::path::Path;
 
-use base64::Engine;
 use curvlod_mesh::{Mesh, MeshBuilder, Vec2, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use serde_json::Value;
 
 use crate::error::{Error, ErrorKind, Location};
+use crate::gltf_decode;
 use crate::model::{Format, Material, Model};
 use crate::scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform};
 use crate::text::describe_content;
 
-/// Extensions that compress geometry: curvlod does not decode them, and names them.
-const COMPRESSION: &[&str] = &["KHR_draco_mesh_compression", "EXT_meshopt_compression"];
+/// Extensions that compress geometry which curvlod does not decode, and names.
+const COMPRESSION: &[&str] = &["KHR_draco_mesh_compression"];
+
+/// Component types of quantized positions and texture coordinates (KHR_mesh_quantization),
+/// and plain floats.
+const QUANTIZED: &[DataType] = &[
+    DataType::F32,
+    DataType::I8,
+    DataType::U8,
+    DataType::I16,
+    DataType::U16,
+];
 
 const GLB_JSON: u32 = 0x4E4F_534A;
 const GLB_BIN: u32 = 0x004E_4942;
@@ -130,7 +140,11 @@ fn check_accessor(
                 "{what} accessor {i}: stride {stride} is smaller than an element ({size} bytes)"
             ));
         }
-        let end = offset + stride * (count - 1) + size;
+        let end = stride
+            .checked_mul(count - 1)
+            .and_then(|x| x.checked_add(offset))
+            .and_then(|x| x.checked_add(size))
+            .unwrap_or(usize::MAX);
         if end > view.length() {
             return Err(format!(
                 "{what} accessor {i} needs {end} bytes of buffer view {}, which has {}",
@@ -140,11 +154,11 @@ fn check_accessor(
         }
         let buffer = view.buffer().index();
         let have = buffers.get(buffer).map_or(0, |b| b.len());
-        if view.offset() + view.length() > have {
+        if view.offset().saturating_add(view.length()) > have {
             return Err(format!(
                 "buffer view {} ends at byte {} of buffer {buffer}, which has {have} bytes",
                 view.index(),
-                view.offset() + view.length()
+                view.offset().saturating_add(view.length())
             ));
         }
         Ok(())
@@ -155,6 +169,16 @@ fn check_accessor(
         return Err(format!(
             "{what} accessor {i} has neither a buffer view nor sparse data"
         ));
+    } else {
+        // Without a view every element is zero but for the sparse ones: a count that no byte
+        // of the file backs would still be allocated, so it may not exceed the buffers' bytes.
+        let bytes: usize = buffers.iter().map(|b| b.len()).sum();
+        if accessor.count() > bytes {
+            return Err(format!(
+                "{what} accessor {i} has no buffer view and claims {} elements, more than the {bytes} bytes of the file's buffers",
+                accessor.count()
+            ));
+        }
     }
     if let Some(sparse) = accessor.sparse() {
         let n = sparse.count();
@@ -204,15 +228,23 @@ fn read_primitive(
         &pos_acc,
         "POSITION",
         &[Dimensions::Vec3],
-        &[DataType::F32],
+        QUANTIZED,
         buffers,
     )
     .map_err(bad)?;
-    let positions: Vec<Vec3> = reader
-        .read_positions()
-        .ok_or_else(|| bad("cannot read POSITION".into()))?
-        .map(Vec3::from_array)
-        .collect();
+    let positions: Vec<Vec3> = if pos_acc.data_type() == DataType::F32 {
+        reader
+            .read_positions()
+            .ok_or_else(|| bad("cannot read POSITION".into()))?
+            .map(Vec3::from_array)
+            .collect()
+    } else {
+        gltf_decode::read_f32::<3>(&pos_acc, buffers)
+            .ok_or_else(|| bad("cannot read POSITION".into()))?
+            .into_iter()
+            .map(Vec3::from_array)
+            .collect()
+    };
     let n = positions.len();
     for (k, p) in positions.iter().enumerate() {
         if !p.is_finite() {
@@ -273,16 +305,24 @@ fn read_primitive(
             &acc,
             "NORMAL",
             &[Dimensions::Vec3],
-            &[DataType::F32],
+            &[DataType::F32, DataType::I8, DataType::I16],
             buffers,
         )
         .map_err(bad)?;
-        let normals: Vec<Vec3> = reader
-            .read_normals()
-            .into_iter()
-            .flatten()
-            .map(Vec3::from_array)
-            .collect();
+        let normals: Vec<Vec3> = if acc.data_type() == DataType::F32 {
+            reader
+                .read_normals()
+                .into_iter()
+                .flatten()
+                .map(Vec3::from_array)
+                .collect()
+        } else {
+            gltf_decode::read_f32::<3>(&acc, buffers)
+                .unwrap_or_default()
+                .into_iter()
+                .map(|n| Vec3::from_array(n).normalize_or_zero())
+                .collect()
+        };
         expect("NORMAL", normals.len())?;
         b.set_normals(normals);
     }
@@ -291,11 +331,21 @@ fn read_primitive(
         let Some(acc) = primitive.get(&gltf::Semantic::TexCoords(set)) else {
             break;
         };
-        check_accessor(&acc, "TEXCOORD", &[Dimensions::Vec2], &uv_types, buffers).map_err(bad)?;
-        let uv: Vec<Vec2> = reader
-            .read_tex_coords(set)
-            .map(|t| t.into_f32().map(Vec2::from_array).collect())
-            .unwrap_or_default();
+        check_accessor(&acc, "TEXCOORD", &[Dimensions::Vec2], QUANTIZED, buffers).map_err(bad)?;
+        // Integer UVs are normalized or plain (dequantized by a texture transform); the
+        // accessor's own flag says which, so every non-float type is read by that flag.
+        let uv: Vec<Vec2> = if acc.data_type() == DataType::F32 {
+            reader
+                .read_tex_coords(set)
+                .map(|t| t.into_f32().map(Vec2::from_array).collect())
+                .unwrap_or_default()
+        } else {
+            gltf_decode::read_f32::<2>(&acc, buffers)
+                .unwrap_or_default()
+                .into_iter()
+                .map(Vec2::from_array)
+                .collect()
+        };
         expect("TEXCOORD", uv.len())?;
         b.add_uv_set(uv);
     }
@@ -362,26 +412,6 @@ fn guess_mime(uri: &str, data: &[u8]) -> String {
     }
 }
 
-/// Decodes `%xx` escapes of a relative URI into a file name.
-fn percent_decode(uri: &str) -> String {
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = |b: u8| (b as char).to_digit(16);
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            if let (Some(h), Some(l)) = (hex(bytes[i + 1]), hex(bytes[i + 2])) {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(bytes[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
 /// Reads an image's bytes from its buffer view, data URI or file. Works from the raw JSON
 /// because the gltf crate unwraps a missing `mimeType` of a buffer-view image.
 fn read_image(
@@ -414,20 +444,13 @@ fn read_image(
             })?;
         (data.to_vec(), String::new())
     } else if let Some(uri) = text("uri") {
-        let data = if let Some(rest) = uri.strip_prefix("data:") {
-            let (_, payload) = rest
-                .split_once(";base64,")
-                .ok_or_else(|| fail("a data URI that is not base64".into()))?;
-            base64::engine::general_purpose::STANDARD
-                .decode(payload)
-                .map_err(|e| fail(format!("bad base64 in a data URI: {e}")))?
-        } else {
-            let file = path
-                .parent()
-                .unwrap_or(Path::new(""))
-                .join(percent_decode(&uri));
-            std::fs::read(&file)
-                .map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
+        let data = match gltf_decode::data_uri(&uri) {
+            Some(decoded) => decoded.map_err(fail)?,
+            None => {
+                let file = gltf_decode::uri_file(path.parent().unwrap_or(Path::new("")), &uri);
+                gltf_decode::read_named_file(&file)
+                    .map_err(|e| fail(format!("cannot read {}: {e}", file.display())))?
+            }
         };
         (data, uri)
     } else {
@@ -462,7 +485,7 @@ fn precheck(raw: &Value) -> Result<(), String> {
     }
     for (b, buffer) in list(raw.get("buffers")).iter().enumerate() {
         if let Some(uri) = buffer.get("uri").and_then(Value::as_str) {
-            if !uri.starts_with("data:") && percent_decode(uri).contains('\u{fffd}') {
+            if !uri.starts_with("data:") && gltf_decode::percent_decode(uri).contains('\u{fffd}') {
                 return Err(format!(
                     "buffers[{b}].uri is not valid percent-encoded UTF-8"
                 ));
@@ -482,7 +505,13 @@ fn validate(document: &gltf::Gltf) -> Result<(), String> {
     root.validate(root, gltf::json::Path::new, &mut |path, error| {
         let p = path();
         let bounds = p.as_str().ends_with(".min") || p.as_str().ends_with(".max");
-        if !(bounds && matches!(error, gltf::json::validation::Error::Missing)) {
+        // Extensions that curvlod decodes itself are unknown to the gltf crate.
+        // (The path reads `extensionsRequired[0] = "NAME"`.)
+        let decoded = p.as_str().starts_with("extensionsRequired[")
+            && gltf_decode::DECODED
+                .iter()
+                .any(|e| p.as_str().ends_with(&format!("= \"{e}\"")));
+        if !(decoded || bounds && matches!(error, gltf::json::validation::Error::Missing)) {
             kept.push(format!("{}: {error}", p.as_str()));
         }
     });
@@ -538,7 +567,9 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
         }));
     }
     for ext in &required {
-        if !gltf::json::extensions::ENABLED_EXTENSIONS.contains(&ext.as_str()) {
+        if !gltf::json::extensions::ENABLED_EXTENSIONS.contains(&ext.as_str())
+            && !gltf_decode::DECODED.contains(&ext.as_str())
+        {
             return Err(err(
                 None,
                 ErrorKind::UnsupportedExtension {
@@ -556,26 +587,9 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let buffers = gltf::import_buffers(&document, Some(dir), blob.map(<[u8]>::to_vec)).map_err(
-        |e| match e {
-            gltf::Error::BufferLength {
-                buffer,
-                expected,
-                actual,
-            } => err(
-                Some(Location::Element {
-                    kind: "buffer".into(),
-                    index: buffer,
-                }),
-                ErrorKind::Truncated {
-                    what: format!("buffer {buffer}"),
-                    needed: expected as u64,
-                    available: actual as u64,
-                },
-            ),
-            other => err(None, ErrorKind::Gltf(other.to_string())),
-        },
-    )?;
+    let mut buffers =
+        gltf_decode::load_buffers(path, &raw, &document, dir, blob.map(<[u8]>::to_vec))?;
+    gltf_decode::decode_meshopt(path, &raw, &document, &mut buffers)?;
 
     let mut meshes = Vec::new();
     for mesh in document.meshes() {
@@ -675,8 +689,15 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
         textures,
         samplers: list("samplers"),
         images,
-        extensions_used: used,
-        extensions_required: required,
+        // The scene holds decoded floats: what was decoded is no longer used or required.
+        extensions_used: used
+            .into_iter()
+            .filter(|e| !gltf_decode::DECODED.contains(&e.as_str()))
+            .collect(),
+        extensions_required: required
+            .into_iter()
+            .filter(|e| !gltf_decode::DECODED.contains(&e.as_str()))
+            .collect(),
     };
     let materials = document
         .materials()
@@ -697,5 +718,6 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
         materials,
         groups: Vec::new(),
         scene: Some(scene),
+        warnings: Vec::new(),
     })
 }

@@ -24,6 +24,7 @@
 
 mod convert;
 mod error;
+mod gltf_decode;
 mod gltf_read;
 mod gltf_write;
 mod model;
@@ -41,6 +42,7 @@ use std::path::Path;
 pub use convert::scene_of;
 pub use curvlod_mesh::Mesh;
 pub use error::{Error, ErrorKind, Location};
+pub use gltf_decode::{MAX_DECODED_BYTES, MAX_DECODED_RATIO};
 pub use gltf_write::{glb_bytes, write_glb};
 pub use model::{Format, Material, Model, ObjGroup, PlyEncoding};
 pub use obj::write_obj;

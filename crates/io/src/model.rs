@@ -99,6 +99,9 @@ pub struct Model {
     pub groups: Vec<ObjGroup>,
     /// The glTF scene, kept for writing back. `None` for other formats.
     pub scene: Option<Scene>,
+    /// What the reader tolerated and the user should know (a PLY header line that is not a
+    /// keyword, read as a comment), each with its line or element.
+    pub warnings: Vec<String>,
 }
 
 impl Model {
@@ -110,6 +113,7 @@ impl Model {
             materials: Vec::new(),
             groups: Vec::new(),
             scene: None,
+            warnings: Vec::new(),
         }
     }
 }

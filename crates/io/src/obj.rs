@@ -313,7 +313,11 @@ impl Parsed {
     fn material_library(&mut self, dir: &Path, file: &str) {
         // A library that cannot be read leaves its names undefined: their triangles get no
         // material, as tobj does.
-        if let Ok((materials, names)) = tobj::load_mtl(dir.join(file)) {
+        // Only a regular file is read (an `mtllib /dev/zero` would never end).
+        let Ok(bytes) = crate::gltf_decode::read_named_file(&dir.join(file)) else {
+            return;
+        };
+        if let Ok((materials, names)) = tobj::load_mtl_buf(&mut &bytes[..]) {
             let offset = self.materials.len();
             self.materials
                 .extend(materials.into_iter().map(convert_material));
@@ -407,6 +411,58 @@ fn convert_material(m: tobj::Material) -> Material {
     }
 }
 
+/// The text of an OBJ file. Exporters write names (`usemtl`, `g`, `o`, `mtllib`) in their
+/// own 8-bit code page (a Danish "æ" as the Latin-1 byte 0xE6): bytes that are not UTF-8 are
+/// read as Latin-1 characters, as assimp and MeshLab do, since keywords and numbers are ASCII
+/// either way. A NUL byte, which no text holds, makes it binary data instead.
+fn decode_text(bytes: &[u8]) -> Result<std::borrow::Cow<'_, str>, String> {
+    if let Some(at) = bytes.iter().position(|&b| b == 0) {
+        return Err(format!("binary data, not text (a NUL byte at {at})"));
+    }
+    if let Ok(text) = std::str::from_utf8(bytes) {
+        return Ok(text.into());
+    }
+    let mut text = String::with_capacity(bytes.len() + bytes.len() / 8);
+    for chunk in bytes.utf8_chunks() {
+        text.push_str(chunk.valid());
+        text.extend(chunk.invalid().iter().map(|&b| char::from(b)));
+    }
+    Ok(text.into())
+}
+
+/// What a file that gave no face looks like, when it is not Wavefront OBJ at all: `None` when
+/// it has Wavefront statements (`v`, `f`, ...), so that "no triangles" is the right answer.
+fn not_wavefront(text: &str) -> Option<String> {
+    let mut lines = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'));
+    let first = lines.next()?;
+    let keyword = first.split_ascii_whitespace().next().unwrap_or("");
+    const WAVEFRONT: &[&str] = &[
+        "v", "vt", "vn", "vp", "f", "l", "p", "g", "o", "s", "usemtl", "mtllib", "cstype", "deg",
+        "curv", "surf", "fo", "usemap", "maplib", "lod", "bevel", "c_interp", "d_interp",
+    ];
+    if WAVEFRONT.contains(&keyword) {
+        return None;
+    }
+    let numeric = |l: &str| {
+        let mut words = l.split_ascii_whitespace().peekable();
+        words.peek().is_some() && words.all(|w| w.parse::<f64>().is_ok())
+    };
+    let second = lines.next().unwrap_or("");
+    let head: String = first.chars().take(40).collect();
+    Some(if keyword == "P" && numeric(second) {
+        format!(
+            "an MNI/BIC surface file (a first line {head:?}, then bare coordinate rows), not Wavefront OBJ; convert it to a mesh format first"
+        )
+    } else if numeric(first) {
+        format!("rows of bare numbers ({head:?}), not Wavefront OBJ statements")
+    } else {
+        format!("text without Wavefront OBJ statements (it starts with {head:?})")
+    })
+}
+
 /// Reads an OBJ file's bytes; `.mtl` libraries are looked up beside the file.
 pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     let not_obj = |found: String| {
@@ -422,11 +478,15 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     if let Some(found) = known_signature(bytes) {
         return Err(not_obj(found.to_string()));
     }
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| not_obj(format!("binary data, not text (byte {})", e.valid_up_to())))?;
+    let text = decode_text(bytes).map_err(not_obj)?;
     // A byte-order mark is not part of the first statement.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut parsed = parse(path, &join_continuations(text))?;
+    if parsed.triangles.is_empty() {
+        if let Some(found) = not_wavefront(text) {
+            return Err(not_obj(found));
+        }
+    }
     let any_material =
         !parsed.materials.is_empty() || parsed.runs.iter().any(|r| r.material.is_some());
     let triangle_count = parsed.triangles.len();
@@ -471,6 +531,7 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
         materials: library,
         groups,
         scene: None,
+        warnings: Vec::new(),
     })
 }
 

@@ -159,7 +159,20 @@ struct Header {
     body: usize,
     /// Line number of the first body line (for ascii files).
     body_line: usize,
+    /// What was tolerated in the header.
+    warnings: Vec<String>,
 }
+
+/// The keywords of a PLY header line.
+const HEADER_KEYWORDS: &[&str] = &[
+    "ply",
+    "format",
+    "comment",
+    "obj_info",
+    "element",
+    "property",
+    "end_header",
+];
 
 fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
     let err = |line: usize, msg: String| {
@@ -177,6 +190,7 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
     }
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
+    let mut warnings = Vec::new();
     let mut at = 0;
     let mut line_no = 0;
     loop {
@@ -242,6 +256,14 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
                 });
             }
             ["end_header"] => break,
+            [first, ..] if !HEADER_KEYWORDS.contains(first) => {
+                // Old exporters wrote free text in the header (Blender 2.47: "Created by
+                // Blender3D 247 - www.blender.org, source file: ..."): a comment without the
+                // keyword, taken as one, as assimp does.
+                warnings.push(format!(
+                    "line {line_no}: header line {line:?} is not a PLY keyword; read as a comment"
+                ));
+            }
             _ => return Err(err(line_no, format!("cannot parse header line {line:?}"))),
         }
     }
@@ -253,6 +275,7 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, Error> {
         elements,
         body: at,
         body_line: line_no + 1,
+        warnings,
     })
 }
 
@@ -529,7 +552,9 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     let mesh = b
         .build()
         .map_err(|e| Error::new(path, None, ErrorKind::Mesh(e)))?;
-    Ok(Model::from_mesh(Format::Ply(header.encoding), mesh))
+    let mut model = Model::from_mesh(Format::Ply(header.encoding), mesh);
+    model.warnings = header.warnings;
+    Ok(model)
 }
 
 /// The next token of an ascii body, or an error naming the row that the file ends in.

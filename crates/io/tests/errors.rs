@@ -172,7 +172,8 @@ fn non_finite_coordinates_report_the_first_bad_vertex() {
 #[test]
 fn compressed_gltf_names_the_extension() {
     let dir = tempfile::tempdir().unwrap();
-    for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression"] {
+    // EXT_meshopt_compression is decoded (tests/compressed.rs); Draco is not.
+    for ext in ["KHR_draco_mesh_compression"] {
         let json = format!(
             r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["{ext}"],"extensionsRequired":["{ext}"]}}"#
         );

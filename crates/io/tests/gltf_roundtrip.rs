@@ -8,6 +8,16 @@ use curvlod_io::{
 use curvlod_mesh::{MeshBuilder, Vec2, Vec3, Vec4};
 use serde_json::json;
 
+/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
+/// which has every tool and ../shared, what is missing is a failure instead.
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
 fn scene() -> Scene {
     let corners = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
     let points = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
@@ -112,7 +122,7 @@ fn a_shared_gltf_round_trips_through_the_writer() {
     };
     let path = shared.join("meshes/trimesh/models/BoxTextured.glb");
     if !path.exists() {
-        println!("skipping: {} not found", path.display());
+        skip(&format!("skipping: {} not found", path.display()));
         return;
     }
     let first = read(&path).unwrap();

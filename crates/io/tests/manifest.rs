@@ -7,26 +7,39 @@ use std::path::PathBuf;
 
 use curvlod_mesh::TopologyReport;
 
+/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
+/// which has every tool and ../shared, what is missing is a failure instead.
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
 /// Where curvlod's count legitimately differs from the manifest: (file, field, reason).
 const DIFFERENCES: &[(&str, &str, &str)] = &[];
 
 /// Files curvlod must refuse with an error whose message contains the given text.
-const REFUSED: &[(&str, &str, &str)] = &[
-    (
-        "assimp-testmodels/models/glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
-        "vertex 0 has a coordinate that is not finite",
-        "its POSITION accessor holds infinite coordinates (the file exists to test that); the \
+const REFUSED: &[(&str, &str, &str)] = &[(
+    "assimp-testmodels/models/glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+    "vertex 0 has a coordinate that is not finite",
+    "its POSITION accessor holds infinite coordinates (the file exists to test that); the \
          manifest counts the topology of the indices anyway, but a position at infinity has no \
          place in a bounding box, a curvature or a quadric, so curvlod names the first bad \
          vertex instead",
-    ),
-    (
+)];
+
+/// Files whose counts the manifest could not measure (it left them empty) and that hold the
+/// same model as another row: (file, the other row's file, why). Their empty fields are taken
+/// from the other row.
+const SAME_AS: &[(&str, &str, &str)] = &[(
     "meshoptimizer/demo/pirate.glb",
-    "EXT_meshopt_compression",
-    "the geometry is meshopt-compressed, which curvlod does not decode: the clear error is the \
-     right answer (the manifest's counts come from accessor metadata only)",
-    ),
-];
+    "meshoptimizer/demo/pirate.obj",
+    "meshopt-compressed and quantized, which the manifest's tool did not decode (it counted \
+     accessor metadata only); it is meshoptimizer's own compression of pirate.obj, so the \
+     decoded topology must be pirate.obj's",
+)];
 
 fn shared_dir() -> PathBuf {
     match std::env::var_os("CURVLOD_SHARED") {
@@ -69,12 +82,20 @@ fn every_manifest_mesh_matches_its_counts() {
     let meshes = shared_dir().join("meshes");
     let manifest = meshes.join("MANIFEST.tsv");
     let Ok(text) = std::fs::read_to_string(&manifest) else {
-        println!("skipping: {} not found", manifest.display());
+        skip(&format!("skipping: {} not found", manifest.display()));
         return;
     };
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split('\t').collect();
     let column: HashMap<&str, usize> = header.iter().enumerate().map(|(i, h)| (*h, i)).collect();
+    let rows: HashMap<&str, Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let row: Vec<&str> = l.split('\t').collect();
+            (row[0], row)
+        })
+        .collect();
     let mut failures = Vec::new();
     let mut used_differences = vec![false; DIFFERENCES.len()];
     let mut checked = 0;
@@ -117,8 +138,13 @@ fn every_manifest_mesh_matches_its_counts() {
             },
             None => model.mesh.topology_report(),
         };
+        let same_as = SAME_AS.iter().find(|s| s.0 == file).map(|s| &rows[s.1]);
         for name in FIELDS {
-            let (want, got) = (get(name), field(&report, name));
+            let want = match (get(name), same_as) {
+                ("", Some(other)) => other.get(column[name]).copied().unwrap_or(""),
+                (w, _) => w,
+            };
+            let got = field(&report, name);
             if want == got {
                 continue;
             }

@@ -10,6 +10,16 @@ use std::process::Command;
 use curvlod_mesh::{Mesh, Vec3};
 use curvlod_metrics::{Comparison, DistanceStats, MetricsOptions};
 
+/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
+/// which has every tool and ../shared, what is missing is a failure instead.
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
 /// The exit code with which peers.py says that Python or a package is missing.
 const PEERS_MISSING: i32 = 3;
 
@@ -91,17 +101,17 @@ fn one_sided_distances_agree_with_pymeshlab_within_two_percent_on_the_bunny() {
     let bunny = root.join("../shared/meshes/draco/testdata/bun_zipper.ply");
     let python = root.join(".venv-peers/bin/python");
     if !bunny.exists() {
-        eprintln!(
+        skip(&format!(
             "skipping: {} is missing (the shared meshes)",
             bunny.display()
-        );
+        ));
         return;
     }
     if !python.exists() {
-        eprintln!(
+        skip(&format!(
             "skipping: {} is missing (run `bash peers/setup.sh`)",
             python.display()
-        );
+        ));
         return;
     }
     let out = tempfile::tempdir().unwrap();
@@ -123,7 +133,7 @@ fn one_sided_distances_agree_with_pymeshlab_within_two_percent_on_the_bunny() {
         .status()
         .unwrap();
     if status.code() == Some(PEERS_MISSING) {
-        eprintln!("skipping: the peers' packages are missing (run `bash peers/setup.sh`)");
+        skip("skipping: the peers' packages are missing (run `bash peers/setup.sh`)");
         return;
     }
     assert!(status.success(), "peers.py failed: {status}");
