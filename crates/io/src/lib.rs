@@ -11,7 +11,7 @@
 //! | PLY ascii, binary LE/BE, `tristrips` | [`read`], hand-written | [`write_ply`] (binary LE) |
 //! | STL ascii and binary | [`read`] | — |
 //! | OFF, COFF, NOFF | [`read`] | — |
-//! | glTF 2.0 `.gltf` / `.glb` | [`read`] via gltf | [`write_glb`] |
+//! | glTF 2.0 `.gltf` / `.glb` | [`read`] via gltf; `EXT_meshopt_compression` (meshopt) and `KHR_mesh_quantization` decoded | [`write_glb`] |
 //!
 //! Every error is an [`Error`] that names the file, where in it (a line for text, a byte offset
 //! or an element for binary data) and what is wrong. No input makes a reader panic.
@@ -19,8 +19,30 @@
 //! All output goes through [`write_atomic`] (a temporary file in the same directory, renamed
 //! into place), and [`same_file`] tells a caller whether an output would overwrite the input.
 //!
+//! # Memory limits
+//!
+//! No input makes a reader allocate more than the file (and the files it names) can hold,
+//! whatever its headers claim, with one documented exception, decompression:
+//!
+//! * PLY, STL and OFF element counts are checked against the bytes that follow the header
+//!   before anything is reserved (a binary element needs its row size per element, a text
+//!   one at least two bytes), so a header announcing 10⁹ vertices over a kilobyte is a
+//!   `Truncated` or `Malformed` error, not a 12 GB allocation.
+//! * glTF accessors are read only after their whole extent (offset, stride × count, size)
+//!   has been checked, without overflow, against their buffer view and buffer; an accessor
+//!   without a buffer view (sparse only) may not claim more elements than the file's buffers
+//!   have bytes. Node hierarchies are walked without recursion, any depth, cycles visited once.
+//! * Files that a document names (glTF buffers and images, OBJ `mtllib`) are read only when
+//!   they are regular files: a URI naming `/dev/zero` or a pipe is an error.
+//! * Images stay encoded bytes: they are never decoded, so a corrupt or huge image costs its
+//!   size in the file and nothing more.
+//! * `EXT_meshopt_compression` decodes to more than the file holds, which is what compression
+//!   is for: at most [`MAX_DECODED_RATIO`] bytes per compressed byte for each view, and
+//!   [`MAX_DECODED_BYTES`] for the whole file, checked before the decoded buffers are allocated.
+//!
 //! What this crate is not for: mesh algorithms (those take a [`Mesh`] and never see a file),
-//! decoding compressed glTF (Draco, meshopt), or texture decoding (images stay encoded bytes).
+//! decoding Draco (`KHR_draco_mesh_compression` is named as unsupported), or texture decoding
+//! (images stay encoded bytes).
 
 mod convert;
 mod error;

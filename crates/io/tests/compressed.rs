@@ -428,3 +428,38 @@ fn corrupt_and_oversized_images_are_kept_encoded_or_refused() {
     let e = read_bytes("img.glb", &glb(&json, &bin)).unwrap_err();
     assert!(e.to_string().contains("img.glb"), "{e}");
 }
+
+#[test]
+fn ply_stl_and_off_counts_beyond_the_file_are_errors_not_allocations() {
+    let started = Instant::now();
+    let huge = 1_000_000_000u64;
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        (
+            "big.ply",
+            format!("ply\nformat binary_little_endian 1.0\nelement vertex {huge}\nproperty float x\nproperty float y\nproperty float z\nelement face {huge}\nproperty list uchar int vertex_indices\nend_header\n")
+                .into_bytes()
+                .into_iter()
+                .chain([0u8; 64])
+                .collect(),
+        ),
+        (
+            "big.ply",
+            format!("ply\nformat ascii 1.0\nelement vertex {huge}\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n").into_bytes(),
+        ),
+        (
+            "big.off",
+            format!("OFF\n{huge} {huge} 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").into_bytes(),
+        ),
+        ("big.stl", {
+            let mut b = vec![0u8; 80];
+            b.extend_from_slice(&u32::MAX.to_le_bytes());
+            b.extend_from_slice(&[0u8; 50]);
+            b
+        }),
+    ];
+    for (name, bytes) in cases {
+        let e = read_bytes(name, &bytes).unwrap_err();
+        assert!(e.to_string().contains(name), "{e}");
+    }
+    assert!(started.elapsed().as_secs_f64() < 1.0);
+}
