@@ -43,9 +43,13 @@ while [ "$rounds" = 0 ] || [ "$round" -lt "$rounds" ]; do
         # The working directory is an empty folder: files that glTF and OBJ inputs name are
         # looked up there.
         mkdir -p "cwd/$t"
+        # -fork=1: one child at a time that libFuzzer restarts after a timeout (saved under
+        # artifacts/ to be checked again: on a loaded machine a nice-19 job misses 1 s of
+        # wall time now and then), so that a spurious timeout does not end the run; a crash
+        # or an out-of-memory still does.
         (cd "cwd/$t" && nice -n 19 "../../$bin/$t" -max_total_time="$seconds" -rss_limit_mb=2048 \
-            -timeout=1 -artifact_prefix="../../artifacts/$t/" -print_final_stats=1 \
-            "../../corpus/$t") >>"$logs/$t.log" 2>&1
+            -timeout=1 -fork=1 -ignore_timeouts=1 -artifact_prefix="../../artifacts/$t/" \
+            -print_final_stats=1 "../../corpus/$t") >>"$logs/$t.log" 2>&1
         rc=$?
         printf '%s\t%s\t%s\t%s\t%s\n' "$t" "$start" "$(date -u +%FT%TZ)" "$(( $(date +%s) - s0 ))" "$rc" >>"$logs/runs.tsv"
     done

@@ -3,6 +3,8 @@
 //! component type (`KHR_mesh_quantization` stores positions, normals and texture coordinates as
 //! normalized or plain integers).
 //!
+//! `KHR_draco_mesh_compression` primitives are decoded with draco-core.
+//!
 //! Memory: a buffer is never larger than what holds it (the BIN chunk, the data URI, the file
 //! on disk, which must be a regular file: a URI naming `/dev/zero` is refused, not read
 //! forever), and an accessor is read only after its whole extent has been checked against its
@@ -21,7 +23,11 @@ use crate::error::{Error, ErrorKind, Location};
 
 /// Extensions whose data this module decodes, so that a file requiring them can be read. The
 /// scene that comes out holds plain floats, so none of them is required to write it back.
-pub(crate) const DECODED: &[&str] = &["EXT_meshopt_compression", "KHR_mesh_quantization"];
+pub(crate) const DECODED: &[&str] = &[
+    "EXT_meshopt_compression",
+    "KHR_mesh_quantization",
+    "KHR_draco_mesh_compression",
+];
 
 /// The most bytes all of a file's meshopt views may decode to: 2 GiB.
 pub const MAX_DECODED_BYTES: u64 = 2 << 30;
@@ -524,4 +530,131 @@ pub(crate) fn read_f32<const N: usize>(
         }
     }
     Some(out)
+}
+
+/// A primitive decoded from its `KHR_draco_mesh_compression` stream: one vertex per Draco
+/// point, triangles over them.
+pub(crate) struct DracoPrimitive {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Option<Vec<[f32; 3]>>,
+    pub uvs: Vec<Vec<[f32; 2]>>,
+    pub colors: Option<Vec<[f32; 4]>>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The largest value of an integer Draco type, by which a normalized attribute is divided.
+fn draco_max(t: draco_core::DataType) -> Option<f32> {
+    use draco_core::DataType as D;
+    Some(match t {
+        D::Int8 => 127.0,
+        D::Uint8 => 255.0,
+        D::Int16 => 32767.0,
+        D::Uint16 => 65535.0,
+        D::Int32 => i32::MAX as f32,
+        D::Uint32 => u32::MAX as f32,
+        _ => return None,
+    })
+}
+
+/// Reads attribute `id` (a Draco unique id) of `mesh` as `N` floats per point.
+fn draco_attribute<const N: usize>(
+    mesh: &draco_core::Mesh,
+    name: &str,
+    id: &Value,
+) -> Result<Vec<[f32; N]>, String> {
+    let uid = id
+        .as_u64()
+        .and_then(|u| u32::try_from(u).ok())
+        .ok_or_else(|| format!("attribute {name}: {id} is not a Draco attribute id"))?;
+    let attribute = mesh
+        .attribute_by_unique_id(uid)
+        .ok_or_else(|| format!("attribute {name}: the Draco stream has no attribute {uid}"))?;
+    let n = mesh.num_points();
+    let values = attribute.read_f32s(n, N);
+    let scale = match (attribute.normalized(), draco_max(attribute.data_type())) {
+        (true, Some(max)) => 1.0 / max,
+        _ => 1.0,
+    };
+    Ok(values
+        .chunks_exact(N)
+        .map(|c| std::array::from_fn(|k| c[k] * scale))
+        .collect())
+}
+
+/// Decodes a primitive's `KHR_draco_mesh_compression` object (`ext`) from its buffer view.
+/// The decoder's own limits (2 GiB of decoded attributes, as [`MAX_DECODED_BYTES`]) bound
+/// what a stream may claim.
+pub(crate) fn decode_draco(
+    ext: &Value,
+    document: &gltf::Document,
+    buffers: &[Data],
+) -> Result<DracoPrimitive, String> {
+    let view = ext
+        .get("bufferView")
+        .and_then(Value::as_u64)
+        .and_then(|v| document.views().nth(v as usize))
+        .ok_or("KHR_draco_mesh_compression: no valid bufferView")?;
+    let bytes = buffers
+        .get(view.buffer().index())
+        .and_then(|b| {
+            b.0.get(view.offset()..view.offset().checked_add(view.length())?)
+        })
+        .ok_or_else(|| format!("buffer view {} lies outside its buffer", view.index()))?;
+    let limits = draco_core::DecodeLimits::default();
+    let mut buffer = draco_core::DecoderBuffer::new(bytes).with_limits(limits);
+    let mut mesh = draco_core::Mesh::new();
+    draco_core::MeshDecoder::new()
+        .decode(&mut buffer, &mut mesh)
+        .map_err(|e| {
+            format!("KHR_draco_mesh_compression: the Draco stream does not decode: {e}")
+        })?;
+    let attributes = ext
+        .get("attributes")
+        .and_then(Value::as_object)
+        .ok_or("KHR_draco_mesh_compression: no attributes")?;
+    let position = attributes
+        .get("POSITION")
+        .ok_or("KHR_draco_mesh_compression: no POSITION attribute")?;
+    let n = mesh.num_points() as u32;
+    let mut triangles = Vec::with_capacity(mesh.num_faces());
+    for (f, face) in mesh.faces().iter().enumerate() {
+        let t = face.map(|p| p.0);
+        if let Some(&bad) = t.iter().find(|&&p| p >= n) {
+            return Err(format!(
+                "KHR_draco_mesh_compression: face {f} names point {bad} of {n}"
+            ));
+        }
+        triangles.push(t);
+    }
+    let mut uvs = Vec::new();
+    for set in 0.. {
+        let Some(id) = attributes.get(&format!("TEXCOORD_{set}")) else {
+            break;
+        };
+        uvs.push(draco_attribute::<2>(&mesh, "TEXCOORD", id)?);
+    }
+    Ok(DracoPrimitive {
+        positions: draco_attribute::<3>(&mesh, "POSITION", position)?,
+        normals: attributes
+            .get("NORMAL")
+            .map(|id| draco_attribute::<3>(&mesh, "NORMAL", id))
+            .transpose()?,
+        uvs,
+        colors: attributes
+            .get("COLOR_0")
+            .map(|id| {
+                let c = draco_attribute::<4>(&mesh, "COLOR_0", id)?;
+                // A colour of three components reads a zero alpha: opaque instead.
+                let rgb = mesh
+                    .attribute_by_unique_id(id.as_u64().unwrap_or(0) as u32)
+                    .is_some_and(|a| a.num_components() == 3);
+                Ok::<_, String>(
+                    c.into_iter()
+                        .map(|[r, g, b, a]| [r, g, b, if rgb { 1.0 } else { a }])
+                        .collect(),
+                )
+            })
+            .transpose()?,
+        triangles,
+    })
 }

@@ -19,8 +19,9 @@ use crate::model::{Format, Material, Model};
 use crate::scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform};
 use crate::text::describe_content;
 
-/// Extensions that compress geometry which curvlod does not decode, and names.
-const COMPRESSION: &[&str] = &["KHR_draco_mesh_compression"];
+/// Extensions that compress geometry which curvlod does not decode, and names (none since
+/// Draco and meshopt are decoded; kept so that a new one is named for what it is).
+const COMPRESSION: &[&str] = &[];
 
 /// Component types of quantized positions and texture coordinates (KHR_mesh_quantization),
 /// and plain floats.
@@ -201,6 +202,8 @@ fn check_accessor(
 /// Reads one primitive into a local-space mesh, or `None` for points and lines.
 fn read_primitive(
     primitive: &gltf::Primitive,
+    draco: Option<&Value>,
+    document: &gltf::Document,
     buffers: &[gltf::buffer::Data],
 ) -> Result<Option<Mesh>, (Location, ErrorKind)> {
     let mode = primitive.mode();
@@ -219,6 +222,9 @@ fn read_primitive(
             ErrorKind::Malformed(msg),
         )
     };
+    if let Some(ext) = draco {
+        return read_draco(ext, document, buffers).map(Some).map_err(bad);
+    }
     let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
     let reader = primitive.reader(get);
     let Some(pos_acc) = primitive.get(&gltf::Semantic::Positions) else {
@@ -396,6 +402,41 @@ fn read_primitive(
     })
 }
 
+/// A `KHR_draco_mesh_compression` primitive as a mesh.
+fn read_draco(
+    ext: &Value,
+    document: &gltf::Document,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Mesh, String> {
+    let d = gltf_decode::decode_draco(ext, document, buffers)?;
+    let n = d.positions.len();
+    let mut b = MeshBuilder::new();
+    for (k, p) in d.positions.iter().enumerate() {
+        let p = Vec3::from_array(*p);
+        if !p.is_finite() {
+            return Err(format!("decoded vertex {k} is not finite: {p:?}"));
+        }
+        b.add_vertex(p);
+    }
+    if let Some(normals) = d.normals {
+        b.set_normals(
+            normals
+                .into_iter()
+                .map(|x| Vec3::from_array(x).normalize_or_zero())
+                .collect(),
+        );
+    }
+    for set in d.uvs {
+        b.add_uv_set(set.into_iter().map(Vec2::from_array).collect());
+    }
+    if let Some(colors) = d.colors {
+        b.set_colors(colors.into_iter().map(Vec4::from_array).collect());
+    }
+    debug_assert!(d.triangles.iter().flatten().all(|&i| (i as usize) < n));
+    b.add_triangles(d.triangles);
+    b.build().map_err(|e| e.to_string())
+}
+
 fn guess_mime(uri: &str, data: &[u8]) -> String {
     if data.starts_with(b"\x89PNG") || uri.to_ascii_lowercase().ends_with(".png") {
         "image/png".into()
@@ -498,7 +539,24 @@ fn precheck(raw: &Value) -> Result<(), String> {
 /// The gltf crate's validation, less the rule that `POSITION` accessors carry `min` and `max`:
 /// those bounds are hints that curvlod never uses, and exporters omit them (assimp's
 /// BoxWithInfinites). Every other rule stands, since the readers rely on valid indices.
-fn validate(document: &gltf::Gltf) -> Result<(), String> {
+fn validate(document: &gltf::Gltf, raw: &Value) -> Result<(), String> {
+    // Accessors of Draco primitives describe decoded data and have no buffer view.
+    let mut draco: Vec<String> = Vec::new();
+    for mesh in raw["meshes"].as_array().map_or(&[][..], Vec::as_slice) {
+        for p in mesh["primitives"].as_array().map_or(&[][..], Vec::as_slice) {
+            if p["extensions"].get("KHR_draco_mesh_compression").is_some() {
+                let attributes = p["attributes"]
+                    .as_object()
+                    .into_iter()
+                    .flat_map(|a| a.values());
+                for a in attributes.chain(p.get("indices")) {
+                    if let Some(i) = a.as_u64() {
+                        draco.push(format!("accessors[{i}].bufferView"));
+                    }
+                }
+            }
+        }
+    }
     use gltf::json::validation::Validate;
     let root = document.as_json();
     let mut kept = Vec::new();
@@ -511,7 +569,9 @@ fn validate(document: &gltf::Gltf) -> Result<(), String> {
             && gltf_decode::DECODED
                 .iter()
                 .any(|e| p.as_str().ends_with(&format!("= \"{e}\"")));
-        if !(decoded || bounds && matches!(error, gltf::json::validation::Error::Missing)) {
+        let missing = matches!(error, gltf::json::validation::Error::Missing);
+        let draco_view = missing && draco.iter().any(|d| d == p.as_str());
+        if !(decoded || draco_view || bounds && missing) {
             kept.push(format!("{}: {error}", p.as_str()));
         }
     });
@@ -582,7 +642,7 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     precheck(&raw).map_err(|e| err(None, ErrorKind::Gltf(e)))?;
     let document = gltf::Gltf::from_slice_without_validation(json)
         .map_err(|e| err(None, ErrorKind::Gltf(e.to_string())))?;
-    validate(&document).map_err(|e| err(None, ErrorKind::Gltf(e)))?;
+    validate(&document, &raw).map_err(|e| err(None, ErrorKind::Gltf(e)))?;
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -595,19 +655,25 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
     for mesh in document.meshes() {
         let mut primitives = Vec::new();
         for primitive in mesh.primitives() {
-            if let Some(m) =
-                read_primitive(&primitive, &buffers).map_err(|(mut location, kind)| {
-                    if let Location::Element { kind: k, index } = &location {
-                        if k == "mesh primitive" {
-                            location = Location::Element {
-                                kind: format!("mesh {} primitive", mesh.index()),
-                                index: *index,
-                            };
-                        }
+            if let Some(m) = read_primitive(
+                &primitive,
+                raw["meshes"][mesh.index()]["primitives"][primitive.index()]
+                    .get("extensions")
+                    .and_then(|e| e.get("KHR_draco_mesh_compression")),
+                &document,
+                &buffers,
+            )
+            .map_err(|(mut location, kind)| {
+                if let Location::Element { kind: k, index } = &location {
+                    if k == "mesh primitive" {
+                        location = Location::Element {
+                            kind: format!("mesh {} primitive", mesh.index()),
+                            index: *index,
+                        };
                     }
-                    err(Some(location), kind)
-                })?
-            {
+                }
+                err(Some(location), kind)
+            })? {
                 primitives.push(Primitive {
                     mesh: m,
                     material: primitive.material().index(),

@@ -463,3 +463,137 @@ fn ply_stl_and_off_counts_beyond_the_file_are_errors_not_allocations() {
     }
     assert!(started.elapsed().as_secs_f64() < 1.0);
 }
+
+/// A 6 × 6 grid with normals, Draco-encoded (positions quantized to 14 bits).
+fn draco_grid() -> (Vec<[f32; 3]>, Vec<u8>) {
+    use draco_core::{
+        DataType, EncoderBuffer, EncoderOptions, FaceIndex, GeometryAttributeType, MeshEncoder,
+        PointAttribute,
+    };
+    const SIDE: usize = 6;
+    let n = SIDE * SIDE;
+    let mut positions = PointAttribute::new();
+    positions.init(
+        GeometryAttributeType::Position,
+        3,
+        DataType::Float32,
+        false,
+        n,
+    );
+    let mut normals = PointAttribute::new();
+    normals.init(
+        GeometryAttributeType::Normal,
+        3,
+        DataType::Float32,
+        false,
+        n,
+    );
+    let mut points = Vec::new();
+    for y in 0..SIDE {
+        for x in 0..SIDE {
+            let p = [x as f32 / 5.0, y as f32 / 5.0, ((x * y) % 3) as f32 * 0.1];
+            let i = points.len();
+            for (k, v) in p.iter().enumerate() {
+                positions
+                    .buffer_mut()
+                    .write((i * 3 + k) * 4, &v.to_le_bytes());
+            }
+            for (k, v) in [0.0f32, 0.0, 1.0].iter().enumerate() {
+                normals
+                    .buffer_mut()
+                    .write((i * 3 + k) * 4, &v.to_le_bytes());
+            }
+            points.push(p);
+        }
+    }
+    let mut mesh = draco_core::Mesh::new();
+    mesh.add_attribute(positions);
+    mesh.add_attribute(normals);
+    mesh.set_num_faces((SIDE - 1) * (SIDE - 1) * 2);
+    let mut f = 0;
+    for y in 0..SIDE - 1 {
+        for x in 0..SIDE - 1 {
+            let a = (y * SIDE + x) as u32;
+            let (b, c, d) = (a + 1, a + SIDE as u32, a + SIDE as u32 + 1);
+            mesh.set_face(FaceIndex(f), [a.into(), c.into(), b.into()]);
+            mesh.set_face(FaceIndex(f + 1), [b.into(), c.into(), d.into()]);
+            f += 2;
+        }
+    }
+    let mut options = EncoderOptions::new();
+    options.set_attribute_int(0, "quantization_bits", 14);
+    options.set_attribute_int(1, "quantization_bits", 10);
+    let mut encoder = MeshEncoder::new();
+    encoder.set_mesh(mesh);
+    let mut buffer = EncoderBuffer::new();
+    encoder.encode(&options, &mut buffer).unwrap();
+    (points, buffer.data().to_vec())
+}
+
+fn draco_glb(stream: &[u8]) -> Vec<u8> {
+    let json = json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_draco_mesh_compression"],
+        "extensionsRequired": ["KHR_draco_mesh_compression"],
+        "buffers": [{"byteLength": stream.len()}],
+        "bufferViews": [{"buffer": 0, "byteLength": stream.len()}],
+        "accessors": [
+            {"componentType": 5126, "count": 36, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0.2]},
+            {"componentType": 5126, "count": 36, "type": "VEC3"},
+            {"componentType": 5125, "count": 150, "type": "SCALAR"},
+        ],
+        "meshes": [{"primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1},
+            "indices": 2,
+            "extensions": {"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0, "NORMAL": 1}}},
+        }]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+    });
+    glb(&json, stream)
+}
+
+#[test]
+fn draco_compressed_primitives_are_decoded() {
+    let (points, stream) = draco_grid();
+    let model = read_bytes("d.glb", &draco_glb(&stream)).unwrap();
+    assert_eq!(model.mesh.triangle_count(), 50);
+    assert_eq!(model.mesh.vertex_count(), 36);
+    // Every decoded position is an input position to within the 14-bit quantization step.
+    let step = 1.0 / 16383.0 * 1.5;
+    for p in model.mesh.positions() {
+        assert!(
+            points.iter().any(|q| (p.to_array()[0] - q[0]).abs() < step
+                && (p.to_array()[1] - q[1]).abs() < step
+                && (p.to_array()[2] - q[2]).abs() < step),
+            "{p:?} is no input position"
+        );
+    }
+    // The same surface: the area of the input grid (the same triangles over `points`).
+    let mut faces = Vec::new();
+    for y in 0..5u32 {
+        for x in 0..5u32 {
+            let a = y * 6 + x;
+            faces.push([a, a + 6, a + 1]);
+            faces.push([a + 1, a + 6, a + 7]);
+        }
+    }
+    let positions = points
+        .iter()
+        .map(|&p| curvlod_mesh::Vec3::from_array(p))
+        .collect();
+    let input = curvlod_mesh::Mesh::from_triangles(positions, faces).unwrap();
+    let ratio = model.mesh.area() / input.area();
+    assert!((ratio - 1.0).abs() < 1e-3, "area ratio {ratio}");
+    let normals = model.mesh.attributes().normals.as_ref().unwrap();
+    assert!(normals.iter().all(|n| n.z > 0.99), "{normals:?}");
+    assert!(model.scene.unwrap().extensions_required.is_empty());
+    // A corrupt stream is an error naming the file and the primitive.
+    let mut bad = stream.clone();
+    let half = bad.len() / 2;
+    bad.truncate(half);
+    let e = read_bytes("d.glb", &draco_glb(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("d.glb") && e.contains("primitive"), "{e}");
+}

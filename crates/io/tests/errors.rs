@@ -170,10 +170,11 @@ fn non_finite_coordinates_report_the_first_bad_vertex() {
 }
 
 #[test]
-fn compressed_gltf_names_the_extension() {
+fn a_required_unknown_extension_is_named() {
     let dir = tempfile::tempdir().unwrap();
-    // EXT_meshopt_compression is decoded (tests/compressed.rs); Draco is not.
-    for ext in ["KHR_draco_mesh_compression"] {
+    // EXT_meshopt_compression and KHR_draco_mesh_compression are decoded (tests/compressed.rs);
+    // any other required extension is named.
+    for ext in ["EXT_some_future_compression"] {
         let json = format!(
             r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["{ext}"],"extensionsRequired":["{ext}"]}}"#
         );
