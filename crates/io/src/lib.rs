@@ -11,7 +11,7 @@
 //! | PLY ascii, binary LE/BE, `tristrips` | [`read`], hand-written | [`write_ply`] (binary LE) |
 //! | STL ascii and binary | [`read`] | — |
 //! | OFF, COFF, NOFF | [`read`] | — |
-//! | glTF 2.0 `.gltf` / `.glb` | [`read`] via gltf; `EXT_meshopt_compression` (meshopt) and `KHR_mesh_quantization` decoded | [`write_glb`] |
+//! | glTF 2.0 `.gltf` / `.glb` | [`read`] via gltf; `EXT_meshopt_compression` (meshopt), `KHR_draco_mesh_compression` (draco-core) and `KHR_mesh_quantization` decoded | [`write_glb`] |
 //!
 //! Every error is an [`Error`] that names the file, where in it (a line for text, a byte offset
 //! or an element for binary data) and what is wrong. No input makes a reader panic.
@@ -40,9 +40,11 @@
 //!   is for: at most [`MAX_DECODED_RATIO`] bytes per compressed byte for each view, and
 //!   [`MAX_DECODED_BYTES`] for the whole file, checked before the decoded buffers are allocated.
 //!
+//! * `KHR_draco_mesh_compression` streams decode within draco-core's default limits (2 GiB
+//!   of decoded attributes, 256 M points, 512 M faces).
+//!
 //! What this crate is not for: mesh algorithms (those take a [`Mesh`] and never see a file),
-//! decoding Draco (`KHR_draco_mesh_compression` is named as unsupported), or texture decoding
-//! (images stay encoded bytes).
+//! or texture decoding (images stay encoded bytes).
 
 mod convert;
 mod error;
