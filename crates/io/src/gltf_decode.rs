@@ -149,7 +149,7 @@ pub(crate) fn load_buffers(
                 },
             ));
         }
-        while data.len() % 4 != 0 {
+        while !data.len().is_multiple_of(4) {
             data.push(0);
         }
         out.push(Data(data));
@@ -296,13 +296,20 @@ fn apply_filter(filter: &str, bytes: &mut [u8], stride: usize) -> Result<(), Str
     let i16s = |b: &mut [u8], run: fn(&mut [[i16; 4]])| {
         typed::<i16, 2>(b, i16::from_le_bytes, i16::to_le_bytes, run)
     };
+    // Colours decode to unsigned normalized components, the rest to signed ones.
+    let u8s = |b: &mut [u8], run: fn(&mut [[u8; 4]])| {
+        typed::<u8, 1>(b, u8::from_le_bytes, u8::to_le_bytes, run)
+    };
+    let u16s = |b: &mut [u8], run: fn(&mut [[u16; 4]])| {
+        typed::<u16, 2>(b, u16::from_le_bytes, u16::to_le_bytes, run)
+    };
     match (filter, stride) {
         ("NONE", _) => {}
-        ("OCTAHEDRAL", 4) => i8s(bytes, |d| meshopt::decode_filter_oct(d)),
-        ("OCTAHEDRAL", 8) => i16s(bytes, |d| meshopt::decode_filter_oct(d)),
+        ("OCTAHEDRAL", 4) => i8s(bytes, meshopt::decode_filter_oct),
+        ("OCTAHEDRAL", 8) => i16s(bytes, meshopt::decode_filter_oct),
         ("QUATERNION", 8) => i16s(bytes, meshopt::decode_filter_quat),
-        ("COLOR", 4) => i8s(bytes, |d| meshopt::decode_filter_color(d)),
-        ("COLOR", 8) => i16s(bytes, |d| meshopt::decode_filter_color(d)),
+        ("COLOR", 4) => u8s(bytes, meshopt::decode_filter_color),
+        ("COLOR", 8) => u16s(bytes, meshopt::decode_filter_color),
         ("EXPONENTIAL", s) if s % 4 == 0 => {
             let mut v: Vec<[u32; 1]> = bytes
                 .chunks_exact(4)

@@ -18,11 +18,11 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
 /// A GLB of `json` and a BIN chunk.
 fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
     let mut j = serde_json::to_vec(json).unwrap();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut b = bin.to_vec();
-    while b.len() % 4 != 0 {
+    while !b.len().is_multiple_of(4) {
         b.push(0);
     }
     let total = 12 + 8 + j.len() + 8 + b.len();
@@ -138,7 +138,7 @@ fn meshopt_quad(fallback_length: Option<usize>) -> Vec<u8> {
     let indices: Vec<u32> = QUAD_INDICES.iter().map(|&i| i as u32).collect();
     let encoded_indices = meshopt::encode_index_buffer(&indices, 4).unwrap();
     let mut bin = vertices.clone();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let indices_at = bin.len();

@@ -174,17 +174,16 @@ fn a_required_unknown_extension_is_named() {
     let dir = tempfile::tempdir().unwrap();
     // EXT_meshopt_compression and KHR_draco_mesh_compression are decoded (tests/compressed.rs);
     // any other required extension is named.
-    for ext in ["EXT_some_future_compression"] {
-        let json = format!(
-            r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["{ext}"],"extensionsRequired":["{ext}"]}}"#
-        );
-        let e = read(write(dir.path(), "t.gltf", json.as_bytes())).unwrap_err();
-        assert!(
-            matches!(&e.kind, ErrorKind::UnsupportedExtension { extension, .. } if extension == ext),
-            "{e}"
-        );
-        assert!(e.to_string().contains(ext), "{e}");
-    }
+    let ext = "EXT_some_future_compression";
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"extensionsUsed":["{ext}"],"extensionsRequired":["{ext}"]}}"#
+    );
+    let e = read(write(dir.path(), "t.gltf", json.as_bytes())).unwrap_err();
+    assert!(
+        matches!(&e.kind, ErrorKind::UnsupportedExtension { extension, .. } if extension == ext),
+        "{e}"
+    );
+    assert!(e.to_string().contains(ext), "{e}");
 }
 
 #[test]
