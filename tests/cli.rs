@@ -173,3 +173,39 @@ fn quiet_prints_nothing() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(o.stdout.is_empty() && o.stderr.is_empty());
 }
+
+#[test]
+fn a_mesh_of_degenerate_triangles_only_is_refused_alike_by_every_command() {
+    // draco's degenerate_mesh.obj: three coincident vertices, one triangle.
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("degenerate.obj");
+    std::fs::write(&input, "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 3 2 1\n").unwrap();
+    let input = input.to_str().unwrap();
+    let out = dir.path().join("out.glb");
+    let out = out.to_str().unwrap();
+    let ply = dir.path().join("out.ply");
+    let ply = ply.to_str().unwrap();
+    let runs = [
+        curvlod(&["simplify", input, "-o", out, "--ratio", "0.1"]),
+        curvlod(&["lod", input, "-o", out]),
+        curvlod(&["curvature", input, "--radius", "0.05", "-o", ply]),
+    ];
+    let messages: Vec<String> = runs
+        .iter()
+        .map(|o| {
+            assert_eq!(o.status.code(), Some(1), "{}", stderr(o));
+            stderr(o)
+        })
+        .collect();
+    assert!(messages[0].contains("degenerate.obj"), "{}", messages[0]);
+    assert!(
+        messages[0].contains("degenerate (zero area)"),
+        "{}",
+        messages[0]
+    );
+    assert!(messages.iter().all(|m| m == &messages[0]), "{messages:?}");
+    assert!(!Path::new(out).exists() && !Path::new(ply).exists());
+    // `info` still describes it.
+    let o = curvlod(&["info", input, "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
