@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use arbitrary::{Arbitrary, Result, Unstructured};
-use curvlod_decimate::{AttributeWeights, SimplifyOptions, Target};
+use curvlod_decimate::{AttributeWeights, Engine, SimplifyOptions, Target};
 use curvlod_mesh::{Mesh, MeshBuilder, Vec2, Vec3, Vec4, Weld};
 
 /// Reads `data` as the file `name` (its extension picks the reader). A successful read must
@@ -159,6 +159,11 @@ pub fn simplify_options(u: &mut Unstructured, mesh: &Mesh) -> Result<SimplifyOpt
         min_quality: mostly(u, 0.0, 1.0)?,
         curvature_weight: mostly(u, 0.0, 20.0)?,
         importance,
+        engine: if bool::arbitrary(u)? {
+            Engine::Passes
+        } else {
+            Engine::Greedy
+        },
     })
 }
 
