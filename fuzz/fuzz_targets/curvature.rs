@@ -21,13 +21,20 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     assert_eq!(field.scales.len(), radii.len());
+    // curvature = 1 − GF, GF = w1·(count term) + w2·(fit term), each term in [0, 1]: with
+    // w1 = 0 and w2 <= 1 the curvature lies in [0, 1]; other weights move it anywhere finite.
+    let unit = options.w1 == 0.0 && options.w2 <= 1.0;
     for s in &field.scales {
         assert_eq!(s.curvature.len(), mesh.vertex_count());
         for &c in &s.curvature {
-            assert!(
-                c.is_nan() || (-1e-4..=1.0 + 1e-4).contains(&c),
-                "curvature {c}"
-            );
+            if unit {
+                assert!(
+                    c.is_nan() || (-1e-4..=1.0 + 1e-4).contains(&c),
+                    "curvature {c} ({options:?})"
+                );
+            } else {
+                assert!(c.is_nan() || c.is_finite(), "curvature {c}");
+            }
         }
     }
 });

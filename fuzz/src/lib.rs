@@ -241,7 +241,7 @@ pub fn scene(u: &mut Unstructured) -> Result<curvlod_io::Scene> {
                     Ok(Primitive {
                         mesh: soup(u)?,
                         material: if bool::arbitrary(u)? {
-                            Some(u.int_in_range(0..=2usize)?)
+                            Some(u.int_in_range(0..=1usize)?)
                         } else {
                             None
                         },
@@ -275,7 +275,9 @@ pub fn scene(u: &mut Unstructured) -> Result<curvlod_io::Scene> {
     let roots = (0..u.int_in_range(0..=3u8)?)
         .map(|_| u.int_in_range(0..=n_nodes))
         .collect::<Result<_>>()?;
-    let materials = (0..u.int_in_range(0..=2u8)?)
+    // Two materials, so that every primitive's material index (0 or 1) is valid, as every
+    // reader makes it.
+    let materials = (0..2)
         .map(|k| serde_json::json!({ "name": format!("m{k}") }))
         .collect();
     Ok(Scene {
