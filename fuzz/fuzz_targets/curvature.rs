@@ -17,6 +17,14 @@ fuzz_target!(|data: &[u8]| {
     let Ok((radii, options)) = curvlod_fuzz::curvature_options(&mut u, 10) else {
         return;
     };
+    if std::env::var_os("CURVLOD_FUZZ_DEBUG").is_some() {
+        eprintln!(
+            "{} vertices, {} triangles, area {}, radii {radii:?}, {options:?}",
+            mesh.vertex_count(),
+            mesh.triangle_count(),
+            mesh.area()
+        );
+    }
     let Ok(field) = curvlod_curvature::control_sphere(&mesh, &radii, &options) else {
         return;
     };

@@ -231,7 +231,7 @@ fn transform(u: &mut Unstructured) -> Result<curvlod_io::Transform> {
 }
 
 /// An arbitrary scene: a few meshes of a few primitives, nodes with arbitrary transforms,
-/// children (out-of-range indices and cycles included) and roots.
+/// children (cycles included) and roots.
 pub fn scene(u: &mut Unstructured) -> Result<curvlod_io::Scene> {
     use curvlod_io::{Node, Primitive, Scene, SceneMesh};
     let meshes = (0..u.int_in_range(0..=3u8)?)
@@ -260,20 +260,26 @@ pub fn scene(u: &mut Unstructured) -> Result<curvlod_io::Scene> {
         .map(|_| {
             Ok(Node {
                 transform: transform(u)?,
-                mesh: if u.ratio(3u8, 4u8)? {
-                    Some(u.int_in_range(0..=meshes.len())?)
+                // Indices in range, as a reader (which validates them) makes them; cycles and
+                // nodes shared by several parents stay possible.
+                mesh: if u.ratio(3u8, 4u8)? && !meshes.is_empty() {
+                    Some(u.int_in_range(0..=meshes.len() - 1)?)
                 } else {
                     None
                 },
                 children: (0..u.int_in_range(0..=2u8)?)
-                    .map(|_| u.int_in_range(0..=n_nodes))
+                    .map(|_| u.int_in_range(0..=n_nodes - 1))
                     .collect::<Result<_>>()?,
                 ..Node::default()
             })
         })
         .collect::<Result<_>>()?;
-    let roots = (0..u.int_in_range(0..=3u8)?)
-        .map(|_| u.int_in_range(0..=n_nodes))
+    let roots = (0..if n_nodes == 0 {
+        0
+    } else {
+        u.int_in_range(0..=3u8)?
+    })
+        .map(|_| u.int_in_range(0..=n_nodes - 1))
         .collect::<Result<_>>()?;
     // Two materials, so that every primitive's material index (0 or 1) is valid, as every
     // reader makes it.
