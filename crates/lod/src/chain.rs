@@ -31,6 +31,49 @@ impl Default for Levels {
     }
 }
 
+/// How each level is measured against the input.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Measure {
+    /// Every sample `LodOptions::metrics` asks for, on both sides, at every level: every
+    /// vertex of the input and of the level, and the full edge and face samples. The
+    /// reference the scaled measure is checked against.
+    Full,
+    /// At most `clamp(per_triangle × the level's triangles, min, samples)` samples of each
+    /// kind (vertices, edge points, face points) on each side, where `samples` is the larger of
+    /// `LodOptions::metrics`' face and edge samples: a level's error varies at the scale of its
+    /// own triangles, so a coarse level needs few samples and a small mesh never pays a big
+    /// mesh's count. See `Comparison::within`; BENCHMARKS.md "LOD chains" gives its error
+    /// bars against [`Measure::Full`].
+    Scaled {
+        /// Samples of each kind per triangle of the level.
+        per_triangle: f64,
+        /// Fewest samples of each kind (all there are, when a side has fewer).
+        min: usize,
+    },
+}
+
+impl Default for Measure {
+    /// Scaled: 1 sample of each kind per level triangle, at least 2 000.
+    fn default() -> Measure {
+        Measure::Scaled {
+            per_triangle: 1.0,
+            min: 2_000,
+        }
+    }
+}
+
+impl Measure {
+    /// The per-kind sample budget for a level of `triangles` triangles, under `cap`.
+    pub fn budget(&self, triangles: usize, cap: usize) -> usize {
+        match *self {
+            Measure::Full => usize::MAX,
+            Measure::Scaled { per_triangle, min } => {
+                ((per_triangle * triangles as f64).ceil() as usize).clamp(min.min(cap), cap)
+            }
+        }
+    }
+}
+
 /// Options of [`LodChain::build`].
 #[derive(Clone, Debug, Default)]
 pub struct LodOptions {
@@ -40,8 +83,10 @@ pub struct LodOptions {
     /// decimator's defaults (plain quadric error unless `curvature_weight` and `importance`
     /// are set).
     pub simplify: SimplifyOptions,
-    /// How levels are measured. Default: `MetricsOptions::default()`.
+    /// How levels are sampled. Default: `MetricsOptions::default()`.
     pub metrics: MetricsOptions,
+    /// How many of those samples each level uses. Default: [`Measure::default`].
+    pub measure: Measure,
     /// How errors become screen-coverage hints. Default: `Coverage::default()`.
     pub coverage: Coverage,
 }
@@ -123,9 +168,21 @@ impl LodChain {
                 simplify.max_error = Some(highest);
             }
         }
-        let start = Instant::now();
-        let run = simplify_with_progress(mesh, &simplify, progress)?;
-        let simplify_seconds = start.elapsed().as_secs_f64();
+        // The input is sampled and indexed once for every level, on another thread while the
+        // decimator (mostly sequential) runs.
+        let (run, simplify_seconds, (reference, reference_seconds)) = std::thread::scope(|s| {
+            let reference = s.spawn(|| {
+                let start = Instant::now();
+                let reference = Reference::new(mesh, &options.metrics);
+                (reference, start.elapsed().as_secs_f64())
+            });
+            let start = Instant::now();
+            let run = simplify_with_progress(mesh, &simplify, progress);
+            let seconds = start.elapsed().as_secs_f64();
+            let reference = reference.join().expect("sampling the input does not panic");
+            (run, seconds, reference)
+        });
+        let run = run?;
 
         // Targets in triangles, and the collapse error each level's prefix reaches.
         let collapses = run.record.collapses();
@@ -163,10 +220,8 @@ impl LodChain {
             }
         };
 
-        // The input is sampled and indexed once for every level.
-        let start = Instant::now();
-        let reference = Reference::new(mesh, &options.metrics)?;
-        let reference_seconds = start.elapsed().as_secs_f64();
+        let reference = reference?;
+        let cap = options.metrics.samples.max(options.metrics.edge_samples);
         let mut levels: Vec<LodLevel> = meshes
             .into_par_iter()
             .zip(targets)
@@ -179,7 +234,9 @@ impl LodChain {
                 let error = if exact {
                     DistanceStats::default()
                 } else {
-                    Comparison::against(&reference, &level)?
+                    let budget = options.measure.budget(level.triangle_count(), cap);
+                    let seeds = costliest_removed(collapses, level.triangle_count(), budget / 4);
+                    Comparison::within(&reference, &level, budget, &seeds)?
                         .distances()
                         .symmetric_relative()
                 };
@@ -222,6 +279,39 @@ impl LodChain {
             })
             .collect()
     }
+}
+
+/// The input vertices merged (removed and kept) by the `count` costliest collapses of the prefix that leaves
+/// `triangles` triangles, costliest first: where the level most likely strays furthest from
+/// the input, so that the scaled measure searches there.
+fn costliest_removed(
+    collapses: &[curvlod_decimate::Collapse],
+    triangles: usize,
+    count: usize,
+) -> Vec<u32> {
+    let prefix = collapses.partition_point(|c| c.triangles_after as usize >= triangles);
+    let mut order: Vec<usize> = (0..prefix).collect();
+    let count = count.min(prefix);
+    if count == 0 {
+        return Vec::new();
+    }
+    order.select_nth_unstable_by(count - 1, |&a, &b| {
+        collapses[b]
+            .error
+            .total_cmp(&collapses[a].error)
+            .then(a.cmp(&b))
+    });
+    order.truncate(count);
+    order.sort_by(|&a, &b| {
+        collapses[b]
+            .error
+            .total_cmp(&collapses[a].error)
+            .then(a.cmp(&b))
+    });
+    order
+        .into_iter()
+        .flat_map(|i| [collapses[i].removed, collapses[i].kept])
+        .collect()
 }
 
 fn check(values: &[f32], ok: impl Fn(f32) -> bool, what: &str) -> Result<(), LodError> {

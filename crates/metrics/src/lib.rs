@@ -38,7 +38,6 @@ mod sampling;
 pub mod screen;
 
 use curvlod_mesh::Mesh;
-use rayon::prelude::*;
 use serde::Serialize;
 
 pub use curvature::CurvaturePreservation;
@@ -139,6 +138,8 @@ pub struct Reference<'a> {
     options: MetricsOptions,
     index: SurfaceIndex,
     samples: Vec<Sample>,
+    /// Made on the first [`Comparison::within`], shared by the rest.
+    layout: std::sync::OnceLock<sampling::Layout>,
 }
 
 impl<'a> Reference<'a> {
@@ -161,6 +162,7 @@ impl<'a> Reference<'a> {
             options: *options,
             index: index?,
             samples,
+            layout: std::sync::OnceLock::new(),
         })
     }
 
@@ -172,28 +174,69 @@ impl<'a> Reference<'a> {
 
     /// Samples and indexes `simplified`, then projects each side's samples onto the other:
     /// the nearest point on `simplified` of each of the reference's samples, and the kind
-    /// and distance to the reference of each of `simplified`'s.
-    fn project(&self, simplified: &Mesh) -> Result<Projections, MetricsError> {
+    /// and distance to the reference of each of `simplified`'s, each side's samples thinned
+    /// to `budget` of each kind by [`sampling::adaptive`] (all of them for `usize::MAX`).
+    /// Returns the reference's samples queried too.
+    fn project(
+        &self,
+        simplified: &Mesh,
+        budget: usize,
+        seeds: &[u32],
+    ) -> Result<(Vec<Sample>, Projections), MetricsError> {
         if simplified.area() <= 0.0 {
             return Err(MetricsError::NoSurface {
                 mesh: "the simplified mesh",
             });
         }
+        // Only the face points `sampling::adaptive` keeps are drawn: the prefix of the seeded
+        // sequence, at the share of the full count that it keeps of the vertices too. Edge
+        // points are all drawn (they are cheap): the thinned ones are queried, and the others
+        // are there for the refinement near the max.
+        let vertices = simplified.vertex_count();
+        let factor = budget as f64 / vertices.max(self.options.samples).max(1) as f64;
+        let options = MetricsOptions {
+            samples: if factor >= 1.0 {
+                self.options.samples
+            } else {
+                (self.options.samples as f64 * factor).ceil() as usize
+            },
+            ..self.options
+        };
         let (index, samples) = rayon::join(
             || SurfaceIndex::new(simplified),
-            || sample_surface(simplified, &self.options),
+            || sample_surface(simplified, &options),
         );
         let index = index?;
-        let on_simplified = self
-            .samples
-            .par_iter()
-            .map(|s| index.nearest(s.point))
+        let layout = (budget != usize::MAX).then(|| {
+            self.layout
+                .get_or_init(|| sampling::Layout::new(self.mesh, &self.samples))
+        });
+        let (forward, on_simplified) = sampling::adaptive(
+            self.mesh,
+            layout,
+            seeds,
+            &self.samples,
+            self.options.samples,
+            budget,
+            &|p| index.nearest(p),
+            |n| n.distance,
+        );
+        let (backward, to_original) = sampling::adaptive(
+            simplified,
+            None,
+            &[],
+            &samples,
+            self.options.samples,
+            budget,
+            &|p| self.index.nearest(p).distance,
+            |&d| d,
+        );
+        let to_original = backward
+            .iter()
+            .zip(to_original)
+            .map(|(s, d)| (s.kind, d))
             .collect();
-        let to_original = samples
-            .par_iter()
-            .map(|s| (s.kind, self.index.nearest(s.point).distance))
-            .collect();
-        Ok((on_simplified, to_original))
+        Ok((forward, (on_simplified, to_original)))
     }
 }
 
@@ -221,7 +264,7 @@ impl<'a> Comparison<'a> {
         options: &MetricsOptions,
     ) -> Result<Comparison<'a>, MetricsError> {
         let reference = Reference::new(original, options)?;
-        let (on_simplified, to_original) = reference.project(simplified)?;
+        let (_, (on_simplified, to_original)) = reference.project(simplified, usize::MAX, &[])?;
         Ok(Comparison {
             original,
             simplified,
@@ -239,13 +282,42 @@ impl<'a> Comparison<'a> {
         reference: &'a Reference<'a>,
         simplified: &'a Mesh,
     ) -> Result<Comparison<'a>, MetricsError> {
-        let (on_simplified, to_original) = reference.project(simplified)?;
+        let (_, (on_simplified, to_original)) = reference.project(simplified, usize::MAX, &[])?;
         Ok(Comparison {
             original: reference.mesh,
             simplified,
             options: reference.options,
             diagonal: reference.diagonal(),
             original_samples: std::borrow::Cow::Borrowed(&reference.samples),
+            on_simplified,
+            to_original,
+        })
+    }
+
+    /// [`Comparison::against`] with about `budget` samples of each kind (vertices, edge
+    /// points, face points) on each side, thinned and refined as `sampling::adaptive` says: a
+    /// cheaper estimate of the same quantities. The max is searched for where the thinned
+    /// samples find it high; mean and RMS stay unbiased estimates of the full ones. With every
+    /// kind at most `budget` on both sides, the numbers are those of
+    /// [`Comparison::against`], bit for bit.
+    ///
+    /// `seeds` are vertices of the original to search from too (their regions of high
+    /// distance are searched whole): where the decimator removed vertices at its costliest
+    /// collapses, say. None are needed; good ones find sharp peaks that thinned samples miss.
+    pub fn within(
+        reference: &'a Reference<'a>,
+        simplified: &'a Mesh,
+        budget: usize,
+        seeds: &[u32],
+    ) -> Result<Comparison<'a>, MetricsError> {
+        let (forward, (on_simplified, to_original)) =
+            reference.project(simplified, budget, seeds)?;
+        Ok(Comparison {
+            original: reference.mesh,
+            simplified,
+            options: reference.options,
+            diagonal: reference.diagonal(),
+            original_samples: std::borrow::Cow::Owned(forward),
             on_simplified,
             to_original,
         })
@@ -504,6 +576,58 @@ mod tests {
                 .install(|| compare(&blob, &coarse, &options(20_000)).unwrap())
         };
         assert_eq!(run(1), run(3));
+    }
+
+    #[test]
+    fn within_an_ample_budget_is_against_and_a_small_one_stays_close() {
+        let (blob, coarse) = (shapes::bumpy_blob(4), shapes::bumpy_blob(2));
+        let reference = Reference::new(&blob, &options(20_000)).unwrap();
+        let full = Comparison::against(&reference, &coarse)
+            .unwrap()
+            .distances();
+        let same = Comparison::within(&reference, &coarse, usize::MAX, &[])
+            .unwrap()
+            .distances();
+        assert_eq!(full, same);
+        let cheap = Comparison::within(&reference, &coarse, 2_000, &[])
+            .unwrap()
+            .distances();
+        assert!(cheap.symmetric().samples < full.symmetric().samples / 4);
+        let (a, b) = (full.symmetric(), cheap.symmetric());
+        // Sample noise only: the refinement finds the max's region, the mean stays unbiased.
+        assert!(b.max <= a.max && b.max > 0.9 * a.max, "{a:?} {b:?}");
+        assert!((b.rms / a.rms - 1.0).abs() < 0.1, "{a:?} {b:?}");
+    }
+
+    #[test]
+    fn a_seed_finds_a_spike_that_thinned_samples_miss() {
+        // One vertex of a fine sphere pulled out; the coarse sphere does not follow it.
+        let sphere = shapes::icosphere(1.0, 5);
+        let spike = sphere.positions().iter().position(|p| p.z > 0.999).unwrap();
+        let pulled = Mesh::from_triangles(
+            sphere
+                .positions()
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| if i == spike { p * 1.3 } else { p })
+                .collect(),
+            sphere.triangles().to_vec(),
+        )
+        .unwrap();
+        let coarse = shapes::icosphere(1.0, 2);
+        let reference = Reference::new(&pulled, &options(20_000)).unwrap();
+        let full = Comparison::against(&reference, &coarse)
+            .unwrap()
+            .distances()
+            .original_to_simplified
+            .max;
+        let seeded = Comparison::within(&reference, &coarse, 500, &[spike as u32])
+            .unwrap()
+            .distances()
+            .original_to_simplified
+            .max;
+        assert_eq!(seeded, full);
+        assert!(full > 0.29, "{full}");
     }
 
     #[test]

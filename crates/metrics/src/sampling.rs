@@ -6,6 +6,7 @@
 
 use curvlod_mesh::Mesh;
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::MetricsOptions;
 
@@ -91,6 +92,363 @@ pub fn sample_surface(mesh: &Mesh, options: &MetricsOptions) -> Vec<Sample> {
     }
     sample_faces(mesh, options.samples, options.seed, &mut samples);
     samples
+}
+
+/// At most about `budget` samples of each kind, queried with `query`, for a cheaper measure
+/// of the same statistics as querying every sample (see `Comparison::within`).
+///
+/// * Vertices and face points are thinned by one common factor, so that mean and RMS (taken
+///   over both, as for the full set) keep their mix: face points are cut to a prefix of the
+///   seeded sequence (itself an area-weighted random sample), vertices to every k-th in
+///   Morton (z-curve) order, so that the kept ones cover the surface evenly whatever the file's
+///   vertex order.
+/// * Edge points are thinned to every k-th in Morton order.
+/// * Then the search for the max is refined, up to `budget` more queries each: around each
+///   thinned vertex or edge point whose distance is at least [`REFINE_SHARE`] of the largest
+///   found, the ones skipped between it and its Morton neighbours; then from each vertex
+///   queried so far that is that high, the vertices around it over the mesh's edges, as long
+///   as they stay that high (see [`grow`]). They count for the max only (they come back as [`SampleKind::Edge`]), so that
+///   mean and RMS stay unbiased. `samples` must be `mesh`'s, as [`sample_surface`] made them.
+///
+/// `full_faces` is the number of face points of the full set: `samples` may hold only its
+/// prefix (sampled with a lower count to save time), and the factor is taken against the full
+/// count, so that the mix is the full set's.
+///
+/// Returns the samples queried and their answers, in a fixed order. With every kind at most
+/// `budget`, that is every sample in order, the same as querying them all.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn adaptive<N: Send>(
+    mesh: &Mesh,
+    layout: Option<&Layout>,
+    seeds: &[u32],
+    samples: &[Sample],
+    full_faces: usize,
+    budget: usize,
+    query: &(dyn Fn(DVec3) -> N + Sync),
+    distance: impl Fn(&N) -> f64,
+) -> (Vec<Sample>, Vec<N>) {
+    let count = |kind| samples.iter().filter(|s| s.kind == kind).count();
+    let (vertices, edges) = (count(SampleKind::Vertex), count(SampleKind::Edge));
+    let faces = samples.len() - vertices - edges;
+    let all = |samples: &[Sample]| -> (Vec<Sample>, Vec<N>) {
+        (
+            samples.to_vec(),
+            samples.par_iter().map(|s| query(s.point)).collect(),
+        )
+    };
+    if vertices <= budget && edges <= budget && full_faces.max(faces) <= budget {
+        return all(samples);
+    }
+    let owned;
+    let layout = match layout {
+        Some(layout) => layout,
+        None => {
+            owned = Layout::new(mesh, samples);
+            &owned
+        }
+    };
+    let (v, rest) = samples.split_at(vertices);
+    let (e, f) = rest.split_at(edges);
+    // One factor for vertices and faces, so that their mix in mean and RMS is kept.
+    let factor = (budget as f64 / vertices.max(full_faces.max(faces)) as f64).min(1.0);
+    let keep = |n: usize, factor: f64| ((n as f64 * factor).ceil() as usize).min(n);
+    let (v_order, v_step) = (&layout.v_order, step(vertices, keep(vertices, factor)));
+    let (e_order, e_step) = (&layout.e_order, step(edges, edges.min(budget)));
+    let mut first: Vec<Sample> = Vec::new();
+    first.extend(v_order.iter().step_by(v_step).map(|&i| v[i]));
+    first.extend(e_order.iter().step_by(e_step).map(|&i| e[i]));
+    first.extend_from_slice(&f[..keep(full_faces.max(faces), factor).min(faces)]);
+    let (mut used, mut answers) = all(&first);
+
+    // Refinement near the max: edge points by Morton windows, then vertices by growing over
+    // the mesh's edges.
+    let largest = answers.iter().map(&distance).fold(0.0f64, f64::max);
+    let thinned_v = v_order.len().div_ceil(v_step);
+    // (part, its Morton order, step, offset of its thinned answers, is it the vertices)
+    let mut extra = Vec::new();
+    let mut window_vertices = Vec::new();
+    for (part, order, step, offset, vertices) in [
+        (v, v_order, v_step, 0, true),
+        (e, e_order, e_step, thinned_v, false),
+    ] {
+        if step <= 1 {
+            continue;
+        }
+        let kept = order.len().div_ceil(step);
+        let mut high: Vec<(f64, usize)> = (0..kept)
+            .map(|k| (distance(&answers[offset + k]), k))
+            .filter(|&(d, _)| largest > 0.0 && d >= REFINE_SHARE * largest)
+            .collect();
+        // Highest first, so that the budget goes where the max most likely is.
+        high.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut added = 0;
+        'windows: for (_, k) in high {
+            let centre = k * step;
+            let (lo, hi) = (
+                centre.saturating_sub(step - 1),
+                (centre + step).min(order.len()),
+            );
+            for j in (lo..hi).filter(|&j| j % step != 0) {
+                if added >= budget {
+                    break 'windows;
+                }
+                added += 1;
+                if vertices {
+                    window_vertices.push(order[j]);
+                }
+                extra.push(Sample {
+                    kind: SampleKind::Edge,
+                    ..part[order[j]]
+                });
+            }
+        }
+    }
+    let (extra, extra_answers) = all(&extra);
+    let mut known: Vec<(usize, f64)> = (0..thinned_v)
+        .map(|k| (v_order[k * v_step], distance(&answers[k])))
+        .collect();
+    known.extend(
+        window_vertices
+            .iter()
+            .zip(&extra_answers)
+            .map(|(&i, n)| (i, distance(n))),
+    );
+    let largest = extra_answers.iter().map(&distance).fold(largest, f64::max);
+    used.extend(extra);
+    answers.extend(extra_answers);
+    if v_step > 1 {
+        let (grown, grown_answers) = grow(
+            mesh, layout, v, &known, seeds, largest, budget, query, &distance,
+        );
+        used.extend(grown);
+        answers.extend(grown_answers);
+    }
+    (used, answers)
+}
+
+/// Queries the vertices around the high ones of `known` (indices into `v`, the vertex
+/// samples, with their distances): rounds over the mesh's edges, each querying the
+/// unqueried neighbours of the last round's vertices that reach [`REFINE_SHARE`] of the
+/// largest distance yet, until none does or `budget` vertices have been queried. So every
+/// region of high distance that a thinned vertex lands in is searched whole, and its peak is
+/// found. `seeds` (vertex ids, e.g. where the decimator's costliest collapses removed
+/// vertices) are queried first and grow like the rest. The vertices come back as
+/// [`SampleKind::Edge`] (for the max only).
+#[allow(clippy::too_many_arguments)]
+fn grow<N: Send>(
+    mesh: &Mesh,
+    layout: &Layout,
+    v: &[Sample],
+    known: &[(usize, f64)],
+    seeds: &[u32],
+    mut largest: f64,
+    budget: usize,
+    query: &(dyn Fn(DVec3) -> N + Sync),
+    distance: &impl Fn(&N) -> f64,
+) -> (Vec<Sample>, Vec<N>) {
+    let vertex_of = |s: &Sample| vertex_of(mesh, s);
+    let (rings, sample_of) = (&layout.rings, &layout.sample_of);
+    let mut queried = vec![false; v.len()];
+    for &(i, _) in known {
+        queried[i] = true;
+    }
+    let mut frontier: Vec<usize> = known
+        .iter()
+        .filter(|&&(_, d)| largest > 0.0 && d >= REFINE_SHARE * largest)
+        .map(|&(i, _)| i)
+        .collect();
+    let (mut used, mut answers) = (Vec::new(), Vec::new());
+    // The seeds go first, as one round of their own.
+    let mut seeded: Vec<usize> = seeds
+        .iter()
+        .filter_map(|&n| sample_of.get(n as usize).map(|&i| i as usize))
+        .filter(|&i| i != u32::MAX as usize && !queried[i])
+        .collect();
+    seeded.sort_unstable();
+    seeded.dedup();
+    seeded.truncate(budget);
+    let mut first = Some(seeded);
+    while used.len() < budget {
+        let mut next: Vec<usize> = match first.take() {
+            Some(seeded) => seeded,
+            None if frontier.is_empty() => break,
+            None => frontier
+                .iter()
+                .flat_map(|&i| rings.of(vertex_of(&v[i])))
+                .map(|&n| sample_of[n as usize] as usize)
+                .filter(|&i| i != u32::MAX as usize && !queried[i])
+                .collect(),
+        };
+        next.sort_unstable();
+        next.dedup();
+        next.truncate(budget - used.len());
+        for &i in &next {
+            queried[i] = true;
+        }
+        let found: Vec<N> = next.par_iter().map(|&i| query(v[i].point)).collect();
+        largest = found.iter().map(distance).fold(largest, f64::max);
+        frontier.clear();
+        frontier.extend(
+            next.iter()
+                .zip(&found)
+                .filter(|(_, n)| distance(n) >= REFINE_SHARE * largest)
+                .map(|(&i, _)| i),
+        );
+        used.extend(next.iter().map(|&i| Sample {
+            kind: SampleKind::Edge,
+            ..v[i]
+        }));
+        answers.extend(found);
+    }
+    (used, answers)
+}
+
+/// Each vertex's neighbours over the mesh's edges (compressed rows).
+struct Rings {
+    start: Vec<u32>,
+    list: Vec<u32>,
+}
+
+impl Rings {
+    fn new(mesh: &Mesh) -> Rings {
+        // Each corner sees its two triangle neighbours: count, fill, then dedup each row.
+        let n = mesh.vertex_count();
+        let mut start = vec![0u32; n + 1];
+        for t in mesh.triangles() {
+            for &v in t {
+                start[v as usize + 1] += 2;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut list = vec![0u32; start[n] as usize];
+        for t in mesh.triangles() {
+            for k in 0..3 {
+                let v = t[k] as usize;
+                list[fill[v] as usize] = t[(k + 1) % 3];
+                list[fill[v] as usize + 1] = t[(k + 2) % 3];
+                fill[v] += 2;
+            }
+        }
+        // Compact the rows in place.
+        let mut write = 0usize;
+        let mut compact = vec![0u32; n + 1];
+        for v in 0..n {
+            let (a, b) = (start[v] as usize, start[v + 1] as usize);
+            list[a..b].sort_unstable();
+            let mut last = None;
+            for i in a..b {
+                if last != Some(list[i]) {
+                    last = Some(list[i]);
+                    list[write] = list[i];
+                    write += 1;
+                }
+            }
+            compact[v + 1] = write as u32;
+        }
+        list.truncate(write);
+        Rings {
+            start: compact,
+            list,
+        }
+    }
+
+    fn of(&self, v: usize) -> &[u32] {
+        &self.list[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
+
+/// A sample whose distance is at least this share of the largest one found gets its skipped
+/// Morton neighbours queried too (see [`adaptive`]).
+pub(crate) const REFINE_SHARE: f64 = 0.5;
+
+/// The step that keeps `keep` of `n` samples (1: all of them).
+fn step(n: usize, keep: usize) -> usize {
+    if keep >= n {
+        1
+    } else {
+        n.div_ceil(keep.max(1))
+    }
+}
+
+/// The vertex a vertex sample stands on.
+fn vertex_of(mesh: &Mesh, s: &Sample) -> usize {
+    let corner = (0..3).max_by(|&a, &b| s.barycentric[a].total_cmp(&s.barycentric[b]));
+    mesh.triangles()[s.triangle as usize][corner.unwrap_or(0)] as usize
+}
+
+/// What [`adaptive`] needs to know of a mesh's samples beyond the samples: the vertex and
+/// edge samples in Morton order, the mesh's vertex neighbours, and each vertex's sample.
+/// Made once for a mesh measured many times (the original of a chain).
+pub(crate) struct Layout {
+    v_order: Vec<usize>,
+    e_order: Vec<usize>,
+    rings: Rings,
+    /// Vertex id → the index of its sample among the vertex samples (`u32::MAX`: none).
+    sample_of: Vec<u32>,
+}
+
+impl Layout {
+    /// The layout of `samples`, made by [`sample_surface`] on `mesh`.
+    pub(crate) fn new(mesh: &Mesh, samples: &[Sample]) -> Layout {
+        let vertices = samples
+            .iter()
+            .take_while(|s| s.kind == SampleKind::Vertex)
+            .count();
+        let edges = samples[vertices..]
+            .iter()
+            .take_while(|s| s.kind == SampleKind::Edge)
+            .count();
+        let (v, e) = (&samples[..vertices], &samples[vertices..vertices + edges]);
+        let mut sample_of = vec![u32::MAX; mesh.vertex_count()];
+        for (i, s) in v.iter().enumerate() {
+            sample_of[vertex_of(mesh, s)] = i as u32;
+        }
+        let ((v_order, e_order), rings) = rayon::join(
+            || rayon::join(|| morton_order(v), || morton_order(e)),
+            || Rings::new(mesh),
+        );
+        Layout {
+            v_order,
+            e_order,
+            rings,
+            sample_of,
+        }
+    }
+}
+
+/// Indices of `samples` sorted along the z-order curve of their points (21 bits per axis over
+/// their bounding box), ties by index.
+fn morton_order(samples: &[Sample]) -> Vec<usize> {
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for s in samples {
+        lo = lo.min(s.point);
+        hi = hi.max(s.point);
+    }
+    let scale = (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
+    let spread = |x: u64| {
+        // The 21 low bits of x, two zero bits between each.
+        let mut x = x & 0x1f_ffff;
+        x = (x | x << 32) & 0x001f_0000_0000_ffff;
+        x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        x = (x | x << 2) & 0x1249_2492_4924_9249;
+        x
+    };
+    let code = |p: DVec3| {
+        let q = ((p - lo) / scale * 2_097_151.0).clamp(DVec3::ZERO, DVec3::splat(2_097_151.0));
+        spread(q.x as u64) | spread(q.y as u64) << 1 | spread(q.z as u64) << 2
+    };
+    let mut keyed: Vec<(u64, usize)> = samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (code(s.point), i))
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 fn sample_edges(mesh: &Mesh, count: usize, samples: &mut Vec<Sample>) {
