@@ -38,9 +38,9 @@ pub enum Measure {
     /// vertex of the input and of the level, and the full edge and face samples. The
     /// reference the scaled measure is checked against.
     Full,
-    /// At most `clamp(per_triangle × the level's triangles, min, samples)` samples of each
-    /// kind (vertices, edge points, face points) on each side, where `samples` is the larger of
-    /// `LodOptions::metrics`' face and edge samples: a level's error varies at the scale of its
+    /// At most `clamp(per_triangle × the level's triangles, min, max)` samples of each
+    /// kind (vertices, edge points, face points) on each side (and no more than the full set
+    /// of `LodOptions::metrics` holds), refined near the max: a level's error varies at the scale of its
     /// own triangles, so a coarse level needs few samples and a small mesh never pays a big
     /// mesh's count. See `Comparison::within`; BENCHMARKS.md "LOD chains" gives its error
     /// bars against [`Measure::Full`].
@@ -49,25 +49,53 @@ pub enum Measure {
         per_triangle: f64,
         /// Fewest samples of each kind (all there are, when a side has fewer).
         min: usize,
+        /// Most samples of each kind (under the full set's count too).
+        max: usize,
     },
 }
 
 impl Default for Measure {
-    /// Scaled: 1 sample of each kind per level triangle, at least 2 000.
+    /// Scaled: 1 sample of each kind per level triangle, at least 2 000, at most 10 000.
     fn default() -> Measure {
         Measure::Scaled {
             per_triangle: 1.0,
             min: 2_000,
+            max: 10_000,
         }
     }
 }
 
 impl Measure {
+    /// The samples of the input to draw the levels' from: `metrics` as given for
+    /// [`Measure::Full`]; for [`Measure::Scaled`], face and edge points cut to
+    /// `clamp(4 × per_triangle × triangles, min, their count)` (a small mesh is not sampled
+    /// as densely as a big one; four times a level's budget leaves room to refine).
+    pub fn pool(&self, triangles: usize, metrics: &MetricsOptions) -> MetricsOptions {
+        match *self {
+            Measure::Full => *metrics,
+            Measure::Scaled {
+                per_triangle, min, ..
+            } => {
+                let want = (4.0 * per_triangle * triangles as f64).ceil() as usize;
+                MetricsOptions {
+                    samples: want.clamp(min.min(metrics.samples), metrics.samples),
+                    edge_samples: want.clamp(min.min(metrics.edge_samples), metrics.edge_samples),
+                    ..*metrics
+                }
+            }
+        }
+    }
+
     /// The per-kind sample budget for a level of `triangles` triangles, under `cap`.
     pub fn budget(&self, triangles: usize, cap: usize) -> usize {
         match *self {
             Measure::Full => usize::MAX,
-            Measure::Scaled { per_triangle, min } => {
+            Measure::Scaled {
+                per_triangle,
+                min,
+                max,
+            } => {
+                let cap = cap.min(max);
                 ((per_triangle * triangles as f64).ceil() as usize).clamp(min.min(cap), cap)
             }
         }
@@ -173,7 +201,7 @@ impl LodChain {
         let (run, simplify_seconds, (reference, reference_seconds)) = std::thread::scope(|s| {
             let reference = s.spawn(|| {
                 let start = Instant::now();
-                let reference = Reference::new(mesh, &options.metrics);
+                let reference = Reference::new(mesh, &options.measure.pool(n, &options.metrics));
                 (reference, start.elapsed().as_secs_f64())
             });
             let start = Instant::now();
