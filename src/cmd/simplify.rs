@@ -204,7 +204,11 @@ impl OutputFormat {
                 scene.images = source.images;
                 scene.extensions_used = source.extensions_used;
                 scene.extensions_required = source.extensions_required;
-                curvlod_io::write_glb(path, &scene)?
+                curvlod_io::write_glb_with(
+                    path,
+                    &scene,
+                    &curvlod_io::GlbOptions { optimize: true },
+                )?;
             }
         }
         Ok(())

@@ -41,7 +41,7 @@ use std::path::Path;
 pub use convert::scene_of;
 pub use curvlod_mesh::Mesh;
 pub use error::{Error, ErrorKind, Location};
-pub use gltf_write::{glb_bytes, write_glb};
+pub use gltf_write::{glb_bytes, glb_bytes_with, write_glb, write_glb_with, GlbOptions, GlbSizes};
 pub use model::{Format, Material, Model, ObjGroup, PlyEncoding};
 pub use obj::write_obj;
 pub use ply::write_ply;
