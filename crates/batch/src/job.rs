@@ -73,6 +73,7 @@ impl LodJob {
                 edge_samples: self.samples,
                 ..MetricsOptions::default()
             },
+            measure: curvlod_lod::Measure::default(),
             coverage: Coverage {
                 resolution: self.resolution,
                 pixel_error: self.pixel_error,
