@@ -198,6 +198,12 @@ pub fn curvature_options(
         },
         exact: u.ratio(1u8, 4u8)?,
         absolute: u.ratio(1u8, 8u8)?,
+        // Mostly the default budget; sometimes a small one, to reach the coarsening.
+        max_voxels: if !u.is_empty() && u.ratio(1u8, 4u8)? {
+            Some(u64::from(u.int_in_range(1..=100_000u32)?))
+        } else {
+            None
+        },
     };
     Ok((radii, options))
 }
