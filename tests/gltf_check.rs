@@ -59,7 +59,7 @@ fn lod(input: &str, output: &Path, extra: &[&str]) -> serde_json::Value {
     let out = Command::new(env!("CARGO_BIN_EXE_curvlod"))
         .args(["lod", input, "-o"])
         .arg(output)
-        .args(["--json", "--samples", "20000"])
+        .args(["--json", "--samples", "20000", "--screen-resolution", "0"])
         .args(extra)
         .output()
         .expect("curvlod runs");
