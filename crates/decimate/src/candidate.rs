@@ -86,7 +86,7 @@ impl State<'_> {
         self.evaluate_on(a, b, count, ef, buf)
     }
 
-    /// [`Engine::evaluate`], given [`Engine::edge_faces`]`(a, b)`.
+    /// [`State::evaluate`], given [`State::edge_faces`]`(a, b)`.
     pub(crate) fn evaluate_on(
         &self,
         a: u32,
