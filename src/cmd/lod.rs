@@ -218,7 +218,7 @@ fn print_table(report: &LodReport) {
 /// switching size.
 mod screen {
     use anyhow::Context as _;
-    use curvlod_io::{Node, Scene, SceneMesh};
+    use curvlod_io::{Scene, SceneMesh};
     use curvlod_metrics::screen::{
         resolution_for_diameter, ScreenOptions, ScreenReference, ScreenSummary,
     };
@@ -237,18 +237,8 @@ mod screen {
     }
 
     fn merged(mesh: &SceneMesh) -> anyhow::Result<curvlod_mesh::Mesh> {
-        let single = Scene {
-            nodes: vec![Node {
-                mesh: Some(0),
-                ..Node::default()
-            }],
-            roots: vec![0],
-            meshes: vec![mesh.clone()],
-            ..Scene::default()
-        };
-        single
-            .merged_meshes()
-            .context("cannot merge a mesh's primitives")
+        curvlod_lod::merge_mesh(mesh)
+            .map_err(|e| anyhow::anyhow!("cannot merge a mesh's primitives: {e}"))
     }
 
     pub fn measure(

@@ -227,8 +227,9 @@ fn insert(slot: &mut Option<Value>, key: &str, value: Value) {
     *slot = Some(Value::Object(object));
 }
 
-/// A scene mesh's primitives merged into one welded mesh, material per triangle.
-fn merge_mesh(mesh: &SceneMesh) -> Result<curvlod_mesh::Mesh, String> {
+/// A scene mesh's primitives merged into one welded mesh, material per triangle (the mesh a
+/// chain is built from, and what a level is measured as).
+pub fn merge_mesh(mesh: &SceneMesh) -> Result<curvlod_mesh::Mesh, String> {
     let single = Scene {
         nodes: vec![Node {
             mesh: Some(0),

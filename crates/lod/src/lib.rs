@@ -17,7 +17,7 @@ mod bundle;
 mod chain;
 mod coverage;
 
-pub use bundle::{bundle, Bundle, BundleReport, Importance};
+pub use bundle::{bundle, merge_mesh, Bundle, BundleReport, Importance};
 pub use chain::{LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure};
 pub use coverage::Coverage;
 
