@@ -140,7 +140,8 @@ impl BallGrid {
         let cells = 1u64 << level.depth;
         // Rows about R/4 wide: the rows a ball reaches then hold about 1.3× the points inside
         // it, at the price of some 100 row look-ups per query (cheap: most are empty).
-        let mut row_bits = (radius_cells / 4.0).log2().floor().max(0.0) as u32;
+        // Never coarser than the whole grid (a ball far wider than the model).
+        let mut row_bits = ((radius_cells / 4.0).log2().floor().max(0.0) as u32).min(level.depth);
         while (cells >> row_bits).max(1).pow(2) > MAX_ROWS {
             row_bits += 1;
         }

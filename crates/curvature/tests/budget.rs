@@ -146,3 +146,30 @@ fn an_impossible_budget_is_a_clear_error() {
     );
     assert!(err.to_string().contains("budget of 100000"), "{err}");
 }
+
+/// A fuzz find (fuzz/regressions/curvature/crash-0ab60a81…): a zero-area model far smaller
+/// than its balls, with a tiny `cells_per_radius` and a budget, once shifted a row index by
+/// more than 63 bits. Every value must be defined or NaN, and nothing may panic.
+#[test]
+fn a_ball_far_wider_than_a_degenerate_model_is_measured() {
+    let mesh = curvlod_mesh::Mesh::from_triangles(
+        vec![
+            curvlod_mesh::Vec3::new(0.0, 0.0, 0.0),
+            curvlod_mesh::Vec3::new(1.0e-3, 0.0, 0.0),
+        ],
+        vec![[0, 1, 1]],
+    )
+    .expect("a degenerate triangle is a valid mesh");
+    let options = ControlSphereOptions {
+        w1: 1.63,
+        w2: 2.35e-38,
+        cells_per_radius: 2.1e-41,
+        absolute: true,
+        max_voxels: Some(38_808),
+        ..Default::default()
+    };
+    let field = control_sphere(&mesh, &[1.076, 0.113], &options).expect("valid options");
+    for s in &field.scales {
+        assert!(s.curvature.iter().all(|c| c.is_nan() || c.is_finite()));
+    }
+}

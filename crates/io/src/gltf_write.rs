@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde_json::{json, Map, Value};
 
-use crate::error::Error;
+use crate::error::{Error, ErrorKind};
 use crate::scene::{Scene, Transform};
 
 const FLOAT: u32 = 5126;
@@ -330,6 +330,15 @@ pub fn write_glb_with(
     scene: &Scene,
     options: &GlbOptions,
 ) -> Result<GlbSizes, Error> {
+    if let Some(n) = scene.nodes.iter().position(|n| !n.transform.is_finite()) {
+        return Err(Error::new(
+            path.as_ref(),
+            None,
+            ErrorKind::Malformed(format!(
+                "node {n} has a transform that is not finite (glTF holds only finite numbers)"
+            )),
+        ));
+    }
     let (bytes, sizes) = glb_bytes_with(scene, options);
     crate::write_atomic(path, |w| w.write_all(&bytes))?;
     Ok(sizes)

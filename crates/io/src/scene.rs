@@ -43,6 +43,23 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// Whether every number of the transform is finite (JSON, and so glTF, holds no NaN or
+    /// infinity: a writer must refuse a transform that is not).
+    pub fn is_finite(&self) -> bool {
+        match self {
+            Transform::Trs {
+                translation,
+                rotation,
+                scale,
+            } => translation
+                .iter()
+                .chain(rotation)
+                .chain(scale)
+                .all(|x| x.is_finite()),
+            Transform::Matrix(m) => m.iter().all(|x| x.is_finite()),
+        }
+    }
+
     /// The transform as a matrix.
     pub fn matrix(&self) -> Mat4 {
         match *self {

@@ -89,6 +89,12 @@ pub fn bundle<E: From<LodError>>(
     importance: &mut Importance<E>,
     progress: &mut dyn FnMut(usize, Progress),
 ) -> Result<Bundle, E> {
+    if let Some(n) = scene.nodes.iter().position(|n| !n.transform.is_finite()) {
+        return Err(E::from(LodError::Node {
+            node: n,
+            message: "its transform is not finite (glTF holds only finite numbers)".into(),
+        }));
+    }
     let mut out = scene.clone();
     let used: Vec<usize> = {
         let mut m: Vec<usize> = scene.nodes.iter().filter_map(|n| n.mesh).collect();

@@ -46,6 +46,14 @@ pub enum LodError {
         /// What went wrong.
         message: String,
     },
+    /// A scene node cannot be written.
+    #[error("scene node {node}: {message}")]
+    Node {
+        /// The node's index.
+        node: usize,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 pub use curvlod_io::Scene;

@@ -218,3 +218,22 @@ fn a_mesh_node_with_children_hands_its_mesh_to_a_new_child() {
     assert_eq!(carrier.mesh, Some(0));
     assert!(carrier.extensions.as_ref().unwrap()["MSFT_lod"]["ids"] == json!([3]));
 }
+
+/// A fuzz find (fuzz/regressions/lod_bundle/crash-b000a0af…): a node transform holding NaN
+/// was written as JSON `null`, so the bundle did not read back. It is refused, naming the node.
+#[test]
+fn a_non_finite_node_transform_is_refused() {
+    let mut scene = Scene::from_mesh(&shapes::bumpy_blob(2), Vec::new()).unwrap();
+    scene.nodes[0].transform = curvlod_io::Transform::Trs {
+        translation: [0.0, f32::NAN, 0.0],
+        rotation: [0.0, 0.0, 0.0, 1.0],
+        scale: [1.0; 3],
+    };
+    let err = bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(Vec::new()), &mut |_, _| {})
+        .err()
+        .expect("a NaN transform is refused");
+    assert!(matches!(err, LodError::Node { node: 0, .. }), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let written = curvlod_io::write_glb(dir.path().join("nan.glb"), &scene);
+    assert!(written.is_err(), "the writer refuses it too");
+}
