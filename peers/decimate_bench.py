@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Time curvlod's decimator against the peers in one run, and optionally compare quality.
 
-For every mesh and ratio, curvlod (the `simplify_file` example of crates/decimate, which times
+For every mesh and ratio, curvlod (the `simplify_file` program of tools/harness, which times
 its own `simplify` call) and each peer run back to back, each --repeat times, median kept, so
 that the numbers share the machine's load of the moment. Throughput is (input triangles -
 output triangles) per second of the simplification call alone.
@@ -11,8 +11,8 @@ with peers.py's `hausdorff` (pymeshlab's get_hausdorff_distance both ways, verte
 samples); "H" is the larger one-sided max and "RMS" the larger one-sided RMS, both in percent
 of the original's bounding-box diagonal.
 
-Usage (from the repo root, after `bash peers/setup.sh` and building the example with
-`cargo build --release -p curvlod-decimate --example simplify_file`):
+Usage (from the repo root, after `bash peers/setup.sh` and building it with
+`cargo build --release -p curvlod-harness --bin simplify_file`):
 
     .venv-peers/bin/python peers/decimate_bench.py MESH... [--ratios 0.5,0.1,0.02] [--repeat 5]
         [--hausdorff] [--geometry-only] [--engines greedy,passes] [--binary PATH] [--out DIR]
@@ -46,7 +46,7 @@ def main():
                     help="run curvlod with --no-attributes (the peers ignore normals and UVs)")
     ap.add_argument("--samples", type=int, default=200_000)
     ap.add_argument("--engines", default="greedy,passes", help="curvlod's engines, each its own columns")
-    ap.add_argument("--binary", default=os.environ.get("CARGO_TARGET_DIR", "target") + "/release/examples/simplify_file")
+    ap.add_argument("--binary", default=os.environ.get("CARGO_TARGET_DIR", "target") + "/release/simplify_file")
     ap.add_argument("--out", default=None, help="keep curvlod's results here")
     args = ap.parse_args()
     modules = peers.import_peers(METHODS)

@@ -333,7 +333,7 @@ fn make_or_skip(task: &Task, job: &LodJob) -> anyhow::Result<Made> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the folder {}", dir.display()))?;
     }
-    let report = lod_model(&model, &task.input, &task.output, job, &mut |_| {})?;
+    let report = lod_model(&model, &task.input, &task.output, job, &|_| {})?;
     let (level_triangles, errors) = per_level(&report);
     let triangles = model.mesh.triangle_count();
     let record = Record {

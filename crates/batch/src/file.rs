@@ -1,13 +1,15 @@
 //! One model in, one MSFT_lod GLB out (plus each level alone with `split`), and its report:
-//! what `curvlod lod` does, shared with the batch and the Python package.
+//! what `curvlod lod` does, shared with the batch and the Python package. Progress comes as
+//! stage `"curvature"` (once per mesh, before its curvature) and `"simplify"` (the
+//! decimator's), with [`Progress::item`] the scene mesh.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context as _};
-use curvlod_decimate::Progress;
 use curvlod_io::Model;
 use curvlod_lod::{bundle, BundleReport};
+use curvlod_mesh::Progress;
 use serde::Serialize;
 
 use crate::LodJob;
@@ -36,23 +38,6 @@ pub struct LodReport {
     pub warnings: Vec<String>,
 }
 
-/// What a job is doing, for progress display.
-#[derive(Clone, Copy, Debug)]
-pub enum Stage {
-    /// Computing the curvature of source mesh `mesh`.
-    Curvature {
-        /// The source mesh's index in the scene.
-        mesh: usize,
-    },
-    /// Decimating source mesh `mesh`.
-    Simplify {
-        /// The source mesh's index in the scene.
-        mesh: usize,
-        /// How far the run has got.
-        progress: Progress,
-    },
-}
-
 /// Fails when `output` is the file `input` names, or does not end in `.glb`.
 pub fn check_output(input: &Path, output: &Path) -> anyhow::Result<()> {
     if curvlod_io::same_file(input, output) {
@@ -78,12 +63,12 @@ pub fn lod_file(
     input: &Path,
     output: &Path,
     job: &LodJob,
-    stage: &mut dyn FnMut(Stage),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> anyhow::Result<LodReport> {
     check_output(input, output)?;
     let model =
         curvlod_io::read(input).with_context(|| format!("cannot read {}", input.display()))?;
-    lod_model(&model, input, output, job, stage)
+    lod_model(&model, input, output, job, progress)
 }
 
 /// Builds the LOD chain of every mesh of `model` (read from `input`, which locates textures and
@@ -94,9 +79,9 @@ pub fn lod_model(
     input: &Path,
     output: &Path,
     job: &LodJob,
-    stage: &mut dyn FnMut(Stage),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> anyhow::Result<LodReport> {
-    lod_model_then(model, input, output, job, stage, &mut |_, _| Ok(()))
+    lod_model_then(model, input, output, job, progress, &mut |_, _| Ok(()))
 }
 
 /// [`lod_model`], handing the scene and the bundle to `then` once they are written (for
@@ -106,7 +91,7 @@ pub fn lod_model_then(
     input: &Path,
     output: &Path,
     job: &LodJob,
-    stage: &mut dyn FnMut(Stage),
+    progress: &(dyn Fn(Progress) + Sync),
     then: &mut dyn FnMut(&curvlod_io::Scene, &curvlod_lod::Bundle) -> anyhow::Result<()>,
 ) -> anyhow::Result<LodReport> {
     let base_dir = input.parent().unwrap_or(Path::new("."));
@@ -114,15 +99,14 @@ pub fn lod_model_then(
         .with_context(|| format!("cannot make a glTF scene of {}", input.display()))?;
     let options = job.lod_options();
     let started = Instant::now();
-    let stage = std::cell::RefCell::new(stage);
     let made = bundle::<anyhow::Error>(
         &scene,
         &options,
         &mut |m, mesh| {
-            (stage.borrow_mut())(Stage::Curvature { mesh: m });
-            job.importance(mesh)
+            progress(Progress::new("curvature", 0, 1).on_item(m));
+            job.guidance(mesh)
         },
-        &mut |m, progress| (stage.borrow_mut())(Stage::Simplify { mesh: m, progress }),
+        progress,
     )?;
     let seconds = started.elapsed().as_secs_f64();
     curvlod_io::write_glb(output, &made.scene)?;

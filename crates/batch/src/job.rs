@@ -3,8 +3,8 @@
 //! so that a later run can tell whether the output is still what these options would make.
 
 use anyhow::Context as _;
-use curvlod_curvature::{control_sphere, Combine, ControlSphereOptions};
-use curvlod_decimate::Engine;
+use curvlod_curvature::ImportanceOptions;
+use curvlod_decimate::{Engine, Guidance};
 use curvlod_lod::{Coverage, Levels, LodOptions};
 use curvlod_mesh::Mesh;
 use curvlod_metrics::MetricsOptions;
@@ -56,55 +56,54 @@ impl Default for LodJob {
 }
 
 impl LodJob {
-    /// The chain's options (the importance is filled per mesh by [`LodJob::importance`]).
+    /// The chain's options (the guidance is given per mesh by [`LodJob::guidance`]).
     pub fn lod_options(&self) -> LodOptions {
-        LodOptions {
-            levels: match &self.max_errors {
+        LodOptions::default()
+            .with_levels(match &self.max_errors {
                 Some(e) => Levels::MaxErrors(e.clone()),
                 None => Levels::Ratios(self.ratios.clone()),
-            },
-            simplify: curvlod_decimate::SimplifyOptions {
-                curvature_weight: self.curvature_weight,
-                engine: self.engine,
-                ..Default::default()
-            },
-            metrics: MetricsOptions {
-                samples: self.samples,
-                edge_samples: self.samples,
-                ..MetricsOptions::default()
-            },
-            measure: curvlod_lod::Measure::default(),
-            coverage: Coverage {
-                resolution: self.resolution,
-                pixel_error: self.pixel_error,
-            },
-        }
+            })
+            .with_simplify(curvlod_decimate::SimplifyOptions::default().with_engine(self.engine))
+            .with_metrics(
+                MetricsOptions::default()
+                    .with_samples(self.samples)
+                    .with_edge_samples(self.samples),
+            )
+            .with_measure(curvlod_lod::Measure::default())
+            .with_coverage(
+                Coverage::default()
+                    .with_resolution(self.resolution)
+                    .with_pixel_error(self.pixel_error),
+            )
     }
 
-    /// The decimator's importance per position of `mesh` under these options.
-    pub fn importance(&self, mesh: &Mesh) -> anyhow::Result<Vec<f32>> {
-        importance(mesh, self.curvature_weight, &self.radius, self.absolute)
+    /// The decimator's guidance for `mesh` under these options: `None` when λ is 0 (plain
+    /// quadric error needs no curvature).
+    pub fn guidance(&self, mesh: &Mesh) -> anyhow::Result<Option<Guidance>> {
+        guidance(mesh, self.curvature_weight, &self.radius, self.absolute)
     }
 }
 
-/// Curvature as the decimator's per-position importance: the largest scaled control-sphere
-/// curvature over `radius`, or nothing when `curvature_weight` is 0 (plain QEM needs none).
-pub fn importance(
+/// Curvature as the decimator's guidance: weight `curvature_weight`, importance the largest
+/// scaled control-sphere curvature over `radius` ([`curvlod_curvature::importance`]), or
+/// `None` when `curvature_weight` is 0 (plain QEM needs none).
+pub fn guidance(
     mesh: &Mesh,
     curvature_weight: f32,
     radius: &[f64],
     absolute: bool,
-) -> anyhow::Result<Vec<f32>> {
-    if curvature_weight <= 0.0 {
-        return Ok(Vec::new());
+) -> anyhow::Result<Option<Guidance>> {
+    // Only 0 means plain: a negative or non-finite weight goes on to the decimator, which
+    // refuses it by name.
+    if curvature_weight == 0.0 {
+        return Ok(None);
     }
-    let options = ControlSphereOptions {
-        absolute,
-        ..ControlSphereOptions::default()
-    };
-    Ok(control_sphere(mesh, radius, &options)
-        .context("cannot compute the curvature")?
-        .importance(Combine::Max))
+    let mut options = ImportanceOptions::default();
+    options.radii = radius.to_vec();
+    options.absolute = absolute;
+    let (importance, _) =
+        curvlod_curvature::importance(mesh, &options).context("cannot compute the curvature")?;
+    Ok(Some(Guidance::new(curvature_weight, importance)))
 }
 
 /// The engine's name, as the CLI's `--engine` spells it.

@@ -5,7 +5,7 @@
 //! `bounded`: meshes whose area over h² is large for their size, at R = 2 %, 5 % under the
 //! default voxel budget: trimesh's 100-triangle `soup.stl` (skipped when absent) and a
 //! generated 97 500-triangle lattice of internal faces. Their peak memory: run
-//! `examples/time_curvature` on them under `/usr/bin/time -v`.
+//! `time_curvature` (tools/harness) on them under `/usr/bin/time -v`.
 
 #[path = "../tests/common/heavy.rs"]
 mod heavy;

@@ -1,7 +1,7 @@
-//! The best-fit plane (paper section 3.2.1) from the moments of a point set or a surface
-//! piece.
+//! The best-fit plane (section 3.2.1 of "Analysis of surface curvature for polygonal models") from
+//! the moments of a point set or a surface piece.
 //!
-//! Total least squares (CURVATURE.md, "Fit"): the plane through the centroid whose normal is
+//! Total least squares (docs/curvature.md, "The fit"): the plane through the centroid whose normal is
 //! the eigenvector of the smallest eigenvalue of the 3×3 covariance. The eigen problem is
 //! solved in closed form (trigonometric eigenvalues, the eigenvector as the longest cross
 //! product of two rows of `C − λI`) because every operation in it commutes with flipping an

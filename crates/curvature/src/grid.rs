@@ -1,5 +1,5 @@
-//! Ball queries over the points of one depth (paper section 4, step 3), and the per-vertex
-//! measure in voxel mode.
+//! Ball queries over the points of one depth (section 4, step 3, of "Analysis of surface curvature
+//! for polygonal models"), and the per-vertex measure in voxel mode.
 //!
 //! Points are snapped to an integer lattice of `2^Q` steps per cell and bucketed into rows:
 //! columns along x of `2^b × 2^b` cells in y and z, each row sorted by x. A query visits the
@@ -109,9 +109,8 @@ const SENTINEL: i32 = i32::MAX;
 /// ball radii per axis share one gather of candidate points (the rows and chords their balls
 /// reach together). Each vertex then masks the candidates with its own ball: only the speed
 /// depends on the grouping. Wide groups cost each member little, because it skips the
-/// segments and blocks its own rows and chords miss; on the turbine blade 3/4 was faster than
-/// 1/4 and than 3/2 (user CPU 7.4–8.1 s against 8.4–8.8 s and 7.9–8.7 s for three runs of
-/// three scales, machine loaded).
+/// segments and blocks its own rows and chords miss; 3/4 was the fastest of 1/4, 3/4 and 3/2
+/// (BENCHMARKS.md, "Curvature: group extent").
 const GROUP_EXTENT: f64 = 0.75;
 
 /// Most vertices in a group.

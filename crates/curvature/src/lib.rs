@@ -1,8 +1,8 @@
 //! The control-sphere curvature measure of curvlod.
 //!
-//! Implements the measure of *"A new curvature measure for polygonal models at multiple
-//! scales"* (the control-sphere algorithm, paper.txt sections 3 to 5), with the choices the
-//! paper leaves open settled as CURVATURE.md says:
+//! Implements the control-sphere measure of *"Analysis of surface curvature for polygonal
+//! models"* (its sections 3 to 5), with the choices the paper leaves open settled as
+//! docs/curvature.md in the repository says:
 //!
 //! 1. the model is normalized so that its longest bounding-box side is 1 (radii are relative
 //!    to that unless [`ControlSphereOptions::absolute`]);
@@ -54,17 +54,19 @@
 mod exact;
 mod fit;
 mod grid;
+mod guide;
 mod voxel;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use curvlod_mesh::{Mesh, Normalization, Vec3};
+use curvlod_mesh::{Mesh, Normalization, Progress, Vec3};
 use glam::DVec3;
 use rayon::prelude::*;
 use thiserror::Error;
 
 pub use fit::PlaneFit;
+pub use guide::{importance, vertex_colors, ImportanceOptions};
 pub use voxel::PointPlacement;
 
 use exact::ExactSurface;
@@ -103,6 +105,7 @@ const CHUNK: usize = 2048;
 
 /// How the measure is computed. Every field has the documented default.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ControlSphereOptions {
     /// Weight of the count term N/OptPlane. Default 0 (the paper's results section).
     pub w1: f64,
@@ -113,7 +116,7 @@ pub struct ControlSphereOptions {
     /// One octree depth for every scale instead of the depth each scale needs. Default `None`.
     pub depth: Option<u32>,
     /// Cells per radius: each scale's depth is the shallowest with h ≤ R / this. Default 10
-    /// (CURVATURE.md): a ball then holds about 300 to 1300 points.
+    /// (docs/curvature.md): a ball then holds about 300 to 1300 points.
     pub cells_per_radius: f64,
     /// The plane through the points of a ball. Default [`PlaneFit::Centroid`].
     pub fit: PlaneFit,
@@ -129,6 +132,62 @@ pub struct ControlSphereOptions {
     /// `cells_per_radius`, a coarser measure than the paper's. Default `None`:
     /// [`default_max_voxels`] of the mesh's triangle count.
     pub max_voxels: Option<u64>,
+}
+
+impl ControlSphereOptions {
+    /// This value with [`ControlSphereOptions::w1`] set to `w1`.
+    pub fn with_w1(mut self, w1: f64) -> Self {
+        self.w1 = w1;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::w2`] set to `w2`.
+    pub fn with_w2(mut self, w2: f64) -> Self {
+        self.w2 = w2;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::points`] set to `points`.
+    pub fn with_points(mut self, points: PointPlacement) -> Self {
+        self.points = points;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::depth`] set to `depth`.
+    pub fn with_depth(mut self, depth: Option<u32>) -> Self {
+        self.depth = depth;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::cells_per_radius`] set to `cells_per_radius`.
+    pub fn with_cells_per_radius(mut self, cells_per_radius: f64) -> Self {
+        self.cells_per_radius = cells_per_radius;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::fit`] set to `fit`.
+    pub fn with_fit(mut self, fit: PlaneFit) -> Self {
+        self.fit = fit;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::exact`] set to `exact`.
+    pub fn with_exact(mut self, exact: bool) -> Self {
+        self.exact = exact;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::absolute`] set to `absolute`.
+    pub fn with_absolute(mut self, absolute: bool) -> Self {
+        self.absolute = absolute;
+        self
+    }
+
+    /// This value with [`ControlSphereOptions::max_voxels`] set to `max_voxels`.
+    pub fn with_max_voxels(mut self, max_voxels: Option<u64>) -> Self {
+        self.max_voxels = max_voxels;
+        self
+    }
 }
 
 impl Default for ControlSphereOptions {
@@ -364,16 +423,16 @@ pub fn control_sphere(
     radii: &[f64],
     options: &ControlSphereOptions,
 ) -> Result<CurvatureField, CurvatureError> {
-    control_sphere_with_progress(mesh, radii, options, &|_, _| {})
+    control_sphere_with_progress(mesh, radii, options, &|_| {})
 }
 
-/// [`control_sphere`], calling `progress(done, total)` as vertices finish (total = vertices ×
+/// [`control_sphere`], calling `progress` (stage `"curvature"`) as vertices finish (total = vertices ×
 /// radii). Calls may come from several threads and out of order.
 pub fn control_sphere_with_progress(
     mesh: &Mesh,
     radii: &[f64],
     options: &ControlSphereOptions,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<CurvatureField, CurvatureError> {
     validate(mesh, radii, options)?;
     let norm = mesh.normalization();
@@ -645,7 +704,7 @@ struct Run<'a> {
     order: &'a [u32],
     options: &'a ControlSphereOptions,
     norm: Normalization,
-    progress: &'a (dyn Fn(usize, usize) + Sync),
+    progress: &'a (dyn Fn(Progress) + Sync),
     done: &'a AtomicUsize,
     total: usize,
 }
@@ -667,7 +726,7 @@ impl Run<'_> {
                 sample(chunk, &mut scratch, &mut out);
                 assert_eq!(out.len(), chunk.len(), "one sample per vertex");
                 let done = self.done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len();
-                (self.progress)(done, self.total);
+                (self.progress)(Progress::new("curvature", done as u64, self.total as u64));
                 (chunk, out)
             })
             .collect();

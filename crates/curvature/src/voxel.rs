@@ -1,9 +1,9 @@
-//! The sparse octree voxelization (paper section 4, step 1) and one surface point per marked
-//! cell.
+//! The sparse octree voxelization (section 4, step 1, of "Analysis of surface curvature for
+//! polygonal models") and one surface point per marked cell.
 //!
 //! Coordinates here are *cell units of the finest depth* `D`: the root cell is
 //! `[0, 2^D]³`, the normalized model's `[0, 1]` maps to `[0.5, 2^D − 0.5]`, so that the root
-//! spans `[−h/2, 1 + h/2]` in model units with `h = 1 / (2^D − 1)` (CURVATURE.md, "Grid").
+//! spans `[−h/2, 1 + h/2]` in model units with `h = 1 / (2^D − 1)` (docs/curvature.md, "The grid").
 //! Cell boundaries are integers, so clipping against a cell uses exact planes.
 //!
 //! The octree is built per triangle, top-down: a triangle starts at the deepest cell that
@@ -26,7 +26,7 @@ pub enum PointPlacement {
     #[default]
     Surface,
     /// The cell centre, as in the paper. Adds a noise floor of about 0.39·h/R that depends
-    /// on the surface's orientation (CURVATURE.md, "Points in L").
+    /// on the surface's orientation (docs/curvature.md, "The points of a ball").
     Centers,
 }
 

@@ -1,4 +1,5 @@
-//! The measure on shapes with known answers (paper section 5 and CURVATURE.md's oracle).
+//! The measure on shapes with known answers (section 5 of "Analysis of surface curvature for
+//! polygonal models", and the oracles of docs/curvature.md).
 
 use curvlod_curvature::{
     control_sphere, Combine, ControlSphereOptions, CurvatureError, CurvatureField, PointPlacement,
@@ -75,14 +76,11 @@ fn a_plane_scores_zero_axis_aligned_and_tilted() {
         assert!(worst < 1e-5, "tilted plane: {worst}");
     }
     // Cell centres are not on the tilted plane: the paper's variant is not flat (the noise
-    // floor CURVATURE.md measures, about 0.39·h/R).
+    // floor docs/curvature.md measures, about 0.39·h/R).
     let centers = control_sphere(
         &tilted,
         &[0.1],
-        &ControlSphereOptions {
-            points: PointPlacement::Centers,
-            ..Default::default()
-        },
+        &ControlSphereOptions::default().with_points(PointPlacement::Centers),
     )
     .unwrap();
     let (m, _) = mean(inner.iter().map(|&v| centers.scales[0].curvature[v] as f64));
@@ -182,7 +180,7 @@ fn a_cubes_corners_agree_bit_for_bit_and_its_face_centres_are_flat() {
             assert_eq!(s.curvature[v], 0.0, "R = {r}, face centre {v}");
         }
     }
-    // CURVATURE.md's numbers at R = 0.1: an edge 0.160, a corner 0.150 (w1 = 0); with the
+    // docs/curvature.md's numbers at R = 0.1: an edge 0.160, a corner 0.150 (w1 = 0); with the
     // count term a corner (N/OptPlane 0.433) ranks above an edge (0.707).
     let edge = (0..cube.vertex_count())
         .find(|&v| {
@@ -208,11 +206,7 @@ fn a_cubes_corners_agree_bit_for_bit_and_its_face_centres_are_flat() {
     let counted = control_sphere(
         &cube,
         &[0.1],
-        &ControlSphereOptions {
-            w1: 0.5,
-            w2: 0.5,
-            ..Default::default()
-        },
+        &ControlSphereOptions::default().with_w1(0.5).with_w2(0.5),
     )
     .unwrap();
     let c = &counted.scales[0].curvature;
@@ -380,10 +374,7 @@ fn bad_input_is_a_clear_error() {
         control_sphere(&cube, &[1e-6], &o),
         Err(CurvatureError::TooDeep { .. })
     ));
-    let bad_w = ControlSphereOptions {
-        w1: -1.0,
-        ..Default::default()
-    };
+    let bad_w = ControlSphereOptions::default().with_w1(-1.0);
     assert!(matches!(
         control_sphere(&cube, &[0.1], &bad_w),
         Err(CurvatureError::BadWeights { .. })
@@ -436,19 +427,13 @@ fn voxel_mode_converges_to_exact_mode_as_h_shrinks() {
     let exact = control_sphere(
         &mesh,
         &[r],
-        &ControlSphereOptions {
-            exact: true,
-            ..Default::default()
-        },
+        &ControlSphereOptions::default().with_exact(true),
     )
     .unwrap();
     let e = &exact.scales[0].curvature;
     let mut errors = Vec::new();
     for cells in [4.0, 8.0, 16.0, 32.0] {
-        let o = ControlSphereOptions {
-            cells_per_radius: cells,
-            ..Default::default()
-        };
+        let o = ControlSphereOptions::default().with_cells_per_radius(cells);
         let v = &control_sphere(&mesh, &[r], &o).unwrap().scales[0].curvature;
         let err = v
             .iter()
@@ -465,10 +450,7 @@ fn voxel_mode_converges_to_exact_mode_as_h_shrinks() {
 #[test]
 fn exact_mode_gives_r_over_8r_on_a_sphere() {
     let mesh = shapes::icosphere(0.5, 4);
-    let o = ControlSphereOptions {
-        exact: true,
-        ..Default::default()
-    };
+    let o = ControlSphereOptions::default().with_exact(true);
     let field = control_sphere(&mesh, &[0.1, 0.3], &o).unwrap();
     for s in &field.scales {
         let (m, _) = mean(s.curvature.iter().map(|&c| c as f64));

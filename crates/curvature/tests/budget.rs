@@ -23,10 +23,7 @@ fn bits(field: &CurvatureField) -> Vec<(Vec<u32>, Vec<u32>)> {
 }
 
 fn with_budget(max_voxels: Option<u64>) -> ControlSphereOptions {
-    ControlSphereOptions {
-        max_voxels,
-        ..Default::default()
-    }
+    ControlSphereOptions::default().with_max_voxels(max_voxels)
 }
 
 #[test]
@@ -87,10 +84,7 @@ fn over_the_budget_the_lattice_is_coarsened_explicitly() {
         "{warning}"
     );
     // Coarsened is the same as asking for that depth: the same lattice, the same numbers.
-    let asked = ControlSphereOptions {
-        depth: Some(6),
-        ..Default::default()
-    };
+    let asked = ControlSphereOptions::default().with_depth(Some(6));
     let at6 = control_sphere(&mesh, &radii[..1], &asked).unwrap();
     let budgeted = control_sphere(&mesh, &radii[..1], &with_budget(Some(budget))).unwrap();
     assert_eq!(bits(&at6), bits(&budgeted));
@@ -134,11 +128,9 @@ fn an_impossible_budget_is_a_clear_error() {
         control_sphere(&mesh, &[0.1], &with_budget(Some(10))),
         Err(CurvatureError::BudgetTooSmall { max_voxels: 10, .. })
     ));
-    let deep = ControlSphereOptions {
-        depth: Some(9),
-        max_voxels: Some(100_000),
-        ..Default::default()
-    };
+    let deep = ControlSphereOptions::default()
+        .with_depth(Some(9))
+        .with_max_voxels(Some(100_000));
     let err = control_sphere(&mesh, &[0.1], &deep).unwrap_err();
     assert!(
         matches!(err, CurvatureError::OverBudget { depth: 9, .. }),
@@ -160,14 +152,12 @@ fn a_ball_far_wider_than_a_degenerate_model_is_measured() {
         vec![[0, 1, 1]],
     )
     .expect("a degenerate triangle is a valid mesh");
-    let options = ControlSphereOptions {
-        w1: 1.63,
-        w2: 2.35e-38,
-        cells_per_radius: 2.1e-41,
-        absolute: true,
-        max_voxels: Some(38_808),
-        ..Default::default()
-    };
+    let options = ControlSphereOptions::default()
+        .with_w1(1.63)
+        .with_w2(2.35e-38)
+        .with_cells_per_radius(2.1e-41)
+        .with_absolute(true)
+        .with_max_voxels(Some(38_808));
     let field = control_sphere(&mesh, &[1.076, 0.113], &options).expect("valid options");
     for s in &field.scales {
         assert!(s.curvature.iter().all(|c| c.is_nan() || c.is_finite()));

@@ -64,11 +64,11 @@ fn run(c: &mut Criterion, name: &str, mesh: &Mesh, ratio: f32) {
     let target = (ratio as f64 * mesh.triangle_count() as f64).round() as usize;
     let mut group = c.benchmark_group(format!("{name}/{ratio}"));
     group.sample_size(10);
-    let options = |engine| SimplifyOptions {
-        target: Target::Ratio(ratio),
-        attributes: false,
-        engine,
-        ..SimplifyOptions::default()
+    let options = |engine| {
+        SimplifyOptions::default()
+            .with_target(Target::Ratio(ratio))
+            .with_attributes(false)
+            .with_engine(engine)
     };
     let one_thread = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -26,10 +26,7 @@ fn bench(c: &mut Criterion) {
         }
         let mesh = curvlod_io::read(path).expect("readable mesh").mesh;
         for ratio in [0.5f32, 0.1, 0.02] {
-            let options = SimplifyOptions {
-                target: Target::Ratio(ratio),
-                ..SimplifyOptions::default()
-            };
+            let options = SimplifyOptions::default().with_target(Target::Ratio(ratio));
             let removed = simplify(&mesh, &options).expect("valid options");
             let removed = removed.report.input_triangles - removed.report.triangles;
             group.throughput(Throughput::Elements(removed as u64));

@@ -8,7 +8,7 @@
 /// What a position is, topologically and with respect to attribute seams.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u8)]
-pub enum VertexKind {
+pub(crate) enum VertexKind {
     /// One closed fan of triangles, one wedge: collapses anywhere.
     Manifold = 0,
     /// One open fan with exactly two boundary edges, one wedge: moves only along its boundary.

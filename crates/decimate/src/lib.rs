@@ -12,12 +12,12 @@
 //! * The link condition of Dey, Edelsbrunner, Guha and Nekhayev, *Topology Preserving Edge
 //!   Contraction*, 1999, so that a manifold stays a manifold with its genus.
 //! * Vertex kinds and collapse rules as a table, an idea taken from meshoptimizer's simplifier
-//!   (Arseny Kapoulkine): see [`VertexKind`].
+//!   (Arseny Kapoulkine): see `kinds.rs`.
 //!
-//! Curvature enters as plain numbers: [`SimplifyOptions::importance`] holds a weight `w ≥ 0`
-//! per position and every collapse cost becomes `cost · (1 + λ·w)` with
-//! `λ = `[`SimplifyOptions::curvature_weight`]. This crate does not depend on the curvature
-//! crate; any per-vertex importance can drive it.
+//! Curvature enters as plain numbers: [`SimplifyOptions::guidance`] holds a [`Guidance`], an
+//! importance `w ≥ 0` per position and a weight λ, and every collapse cost becomes
+//! `cost · (1 + λ·w)`. This crate does not depend on the curvature crate; any per-vertex
+//! importance can drive it.
 //!
 //! Every run returns what it did ([`SimplifyReport`]) and the sequence of collapses
 //! ([`CollapseRecord`]), from which any coarser level can be rebuilt without simplifying again.
@@ -50,7 +50,7 @@ mod setup;
 mod state;
 mod validity;
 
-pub use kinds::VertexKind;
+pub use curvlod_mesh::Progress;
 pub use record::{Collapse, CollapseRecord};
 
 use curvlod_mesh::{Mesh, MeshError};
@@ -86,6 +86,7 @@ pub enum Engine {
 /// Positions are measured in units of the bounding-box diagonal, so a weight `ω` makes an
 /// attribute error `e` cost as much as a geometric error of `ω·e` diagonals.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct AttributeWeights {
     /// Unit normals. Default 0.1: a normal turned by 0.01 rad (0.6°) costs like a 0.1 %
     /// diagonal displacement, about the geometric error of a 10 % level on a scanned model, so
@@ -100,6 +101,26 @@ pub struct AttributeWeights {
     pub color: f32,
 }
 
+impl AttributeWeights {
+    /// This value with [`AttributeWeights::normal`] set to `normal`.
+    pub fn with_normal(mut self, normal: f32) -> Self {
+        self.normal = normal;
+        self
+    }
+
+    /// This value with [`AttributeWeights::uv`] set to `uv`.
+    pub fn with_uv(mut self, uv: f32) -> Self {
+        self.uv = uv;
+        self
+    }
+
+    /// This value with [`AttributeWeights::color`] set to `color`.
+    pub fn with_color(mut self, color: f32) -> Self {
+        self.color = color;
+        self
+    }
+}
+
 impl Default for AttributeWeights {
     fn default() -> Self {
         AttributeWeights {
@@ -110,8 +131,30 @@ impl Default for AttributeWeights {
     }
 }
 
-/// Options of [`simplify`]. Every field has a documented default (`SimplifyOptions::default()`).
+/// Per-position importance and its weight: every collapse costs `cost · (1 + weight · w)`,
+/// `w` the larger importance of the edge's two ends. One value, so that the weight and the
+/// data it weighs cannot disagree.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct Guidance {
+    /// λ, finite and ≥ 0 (0 is plain quadric error, bit for bit).
+    pub weight: f32,
+    /// One importance `w ≥ 0` per position of the mesh (for example from
+    /// `curvlod_curvature::importance`).
+    pub importance: Vec<f32>,
+}
+
+impl Guidance {
+    /// Importance `importance` (one per position) at weight `weight`.
+    pub fn new(weight: f32, importance: Vec<f32>) -> Guidance {
+        Guidance { weight, importance }
+    }
+}
+
+/// Options of [`simplify`]. Every field has a documented default (`SimplifyOptions::default()`);
+/// set the fields of a default value (the struct is `#[non_exhaustive]`).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SimplifyOptions {
     /// Triangles to aim for. Default: `Target::Ratio(0.5)`. The run never goes below it; it
     /// lands on it exactly unless every remaining collapse would overshoot (most remove two
@@ -146,13 +189,79 @@ pub struct SimplifyOptions {
     /// triangle): a collapse that would make a face worse than this and worse than it was is
     /// refused. Default 0 (off; zero-area faces are refused regardless).
     pub min_quality: f32,
-    /// λ in `cost · (1 + λ·w)`. Default 0: plain quadric error, bit for bit.
-    pub curvature_weight: f32,
-    /// Per-position importance `w ≥ 0` (for example from curvature), one per position of the
-    /// mesh; required when `curvature_weight > 0`. Default: empty.
-    pub importance: Vec<f32>,
+    /// Importance-weighted costs (for example curvature's). Default `None`: plain quadric
+    /// error.
+    pub guidance: Option<Guidance>,
     /// The collapse engine. Default: [`Engine::default`].
     pub engine: Engine,
+}
+
+impl SimplifyOptions {
+    /// This value with [`SimplifyOptions::target`] set to `target`.
+    pub fn with_target(mut self, target: Target) -> Self {
+        self.target = target;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::max_error`] set to `max_error`.
+    pub fn with_max_error(mut self, max_error: Option<f32>) -> Self {
+        self.max_error = max_error;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::boundary_weight`] set to `boundary_weight`.
+    pub fn with_boundary_weight(mut self, boundary_weight: f32) -> Self {
+        self.boundary_weight = boundary_weight;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::lock_border`] set to `lock_border`.
+    pub fn with_lock_border(mut self, lock_border: bool) -> Self {
+        self.lock_border = lock_border;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::locked_vertices`] set to `locked_vertices`.
+    pub fn with_locked_vertices(mut self, locked_vertices: Vec<u32>) -> Self {
+        self.locked_vertices = locked_vertices;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::attributes`] set to `attributes`.
+    pub fn with_attributes(mut self, attributes: bool) -> Self {
+        self.attributes = attributes;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::attribute_weights`] set to `attribute_weights`.
+    pub fn with_attribute_weights(mut self, attribute_weights: AttributeWeights) -> Self {
+        self.attribute_weights = attribute_weights;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::max_normal_change_degrees`] set to `max_normal_change_degrees`.
+    pub fn with_max_normal_change_degrees(mut self, max_normal_change_degrees: f32) -> Self {
+        self.max_normal_change_degrees = max_normal_change_degrees;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::min_quality`] set to `min_quality`.
+    pub fn with_min_quality(mut self, min_quality: f32) -> Self {
+        self.min_quality = min_quality;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::guidance`] set to `guidance`.
+    pub fn with_guidance(mut self, guidance: Option<Guidance>) -> Self {
+        self.guidance = guidance;
+        self
+    }
+
+    /// This value with [`SimplifyOptions::engine`] set to `engine`.
+    pub fn with_engine(mut self, engine: Engine) -> Self {
+        self.engine = engine;
+        self
+    }
 }
 
 impl Default for SimplifyOptions {
@@ -167,8 +276,7 @@ impl Default for SimplifyOptions {
             attribute_weights: AttributeWeights::default(),
             max_normal_change_degrees: 60.0,
             min_quality: 0.0,
-            curvature_weight: 0.0,
-            importance: Vec::new(),
+            guidance: None,
             engine: Engine::default(),
         }
     }
@@ -217,17 +325,6 @@ pub struct Simplified {
     pub record: CollapseRecord,
 }
 
-/// How far a run has got, for progress bars.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Progress {
-    /// Triangles now.
-    pub triangles: usize,
-    /// Triangles at the start.
-    pub input_triangles: usize,
-    /// The target.
-    pub target_triangles: usize,
-}
-
 /// What is wrong with the options given to [`simplify`].
 #[derive(Debug, Error, PartialEq)]
 pub enum DecimateError {
@@ -241,7 +338,7 @@ pub enum DecimateError {
         /// What it should be.
         expected: &'static str,
     },
-    /// `curvature_weight > 0` without an importance per position.
+    /// The guidance's importance does not hold one value per position.
     #[error("curvature weight {lambda} needs one importance value per position ({positions}), got {len}")]
     ImportanceLength {
         /// The curvature weight.
@@ -275,14 +372,16 @@ pub enum DecimateError {
 /// Simplifies `mesh` by quadric-error edge collapses until `options.target` (or the error bound)
 /// is reached. Never panics on dirty input: what cannot be collapsed safely stays.
 pub fn simplify(mesh: &Mesh, options: &SimplifyOptions) -> Result<Simplified, DecimateError> {
-    simplify_with_progress(mesh, options, &mut |_| {})
+    simplify_with_progress(mesh, options, &|_| {})
 }
 
-/// [`simplify`], calling `progress` now and then (every few thousand collapses).
+/// [`simplify`], calling `progress` now and then (every few thousand collapses): stage
+/// `"simplify"`, the triangles removed so far (`done`) of those the target asks to remove
+/// (`total`).
 pub fn simplify_with_progress(
     mesh: &Mesh,
     options: &SimplifyOptions,
-    progress: &mut dyn FnMut(Progress),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Simplified, DecimateError> {
     check_options(mesh, options)?;
     engine::run(mesh, options, progress)
@@ -330,7 +429,11 @@ fn check_options(mesh: &Mesh, o: &SimplifyOptions) -> Result<(), DecimateError> 
     )?;
     let q = o.min_quality;
     range("min_quality", q, (0.0..=1.0).contains(&q), "0..=1")?;
-    let l = o.curvature_weight;
+    let none = Vec::new();
+    let (l, importance) = o
+        .guidance
+        .as_ref()
+        .map_or((0.0, &none), |g| (g.weight, &g.importance));
     range(
         "curvature_weight",
         l,
@@ -345,15 +448,14 @@ fn check_options(mesh: &Mesh, o: &SimplifyOptions) -> Result<(), DecimateError> 
     ] {
         range(name, v, v >= 0.0 && v.is_finite(), "finite, >= 0")?;
     }
-    if l > 0.0 && o.importance.len() != mesh.vertex_count() {
+    if l > 0.0 && importance.len() != mesh.vertex_count() {
         return Err(DecimateError::ImportanceLength {
             lambda: l,
-            len: o.importance.len(),
+            len: importance.len(),
             positions: mesh.vertex_count(),
         });
     }
-    if let Some((index, &value)) = o
-        .importance
+    if let Some((index, &value)) = importance
         .iter()
         .enumerate()
         .find(|(_, v)| !(v.is_finite() && **v >= 0.0))

@@ -6,7 +6,8 @@
 //!   itself (its section 5); see that function for why.
 //! * Attributes: Hoppe, *New Quadric Metric for Simplifying Meshes with Appearance Attributes*,
 //!   IEEE Visualization 1999. An attribute `s` over a triangle is the linear field
-//!   `s(p) = g·p + d` in the triangle's plane; the quadric measures `area · (s − g·p − d)²`. For a
+//!   `s(p) = g·p + d` in the triangle's plane; the quadric measures `w · (s − g·p − d)²`, `w` the
+//!   triangle's [`triangle_weight`] (Hoppe weights by the area). For a
 //!   fixed position the best attribute value has a closed form, and eliminating it (a Schur
 //!   complement) leaves an ordinary 3×3 quadric in the position, so one 3×3 solve places the
 //!   vertex with its attributes taken into account.
@@ -21,13 +22,8 @@ use glam::{DMat3, DVec3};
 /// area weighting lets a small feature (a thin rim, a lip, a spike) go cheaply, because its
 /// triangles are small: the error sum stays low while the worst point, the Hausdorff distance,
 /// grows. Unweighted planes (weight 1) overcorrect and let large flat regions drift. `√area`,
-/// a length, is between the two. Measured over seven scans of ../shared (face, mountain,
-/// nefertiti, armadillo, bunny, koala, camelhead; geometry only, pymeshlab's Hausdorff both
-/// ways, BENCHMARKS.md "Plane weights"): against area weighting it lowered the symmetric
-/// Hausdorff distance on all seven at 10 % of the triangles (by 8 to 53 %) and on five at 2 %
-/// (mountain and koala rose by 43 %, still below pymeshlab's), RMS −10 % to +4 %; area^0.25
-/// and area^0.75 won fewer of these cases against pymeshlab than area^0.5. Over all 14 scans
-/// (default options) it took the cases no worse than pymeshlab from 20 of 28 to 25 of 28.
+/// a length, is between the two, and won the most cases on scans against area, area^0.25 and
+/// area^0.75 (BENCHMARKS.md "Plane weights" has the measurements).
 pub(crate) fn triangle_weight(area: f64) -> f64 {
     area.sqrt()
 }
@@ -131,13 +127,14 @@ impl Quadric {
 
 /// Layout of one wedge's attribute quadric in a flat `f64` slice of length
 /// [`attribute_stride`]`(n)`: a [`Quadric`]-like block `[a(6), b(3), c]` holding
-/// `Σ area·(g·p + d)²`, then the area `α`, then for each of the `n` attribute channels its
-/// `Σ area·g` (3) and `Σ area·d` (1).
+/// `Σ w·(g·p + d)²`, then the weight `α = Σ w`, then for each of the `n` attribute channels its
+/// `Σ w·g` (3) and `Σ w·d` (1), `w` each triangle's [`triangle_weight`].
 pub(crate) const fn attribute_stride(n: usize) -> usize {
     11 + 4 * n
 }
 
-/// Adds one triangle's attribute quadric to `q` (a wedge's slice): the triangle has `area`, and
+/// Adds one triangle's attribute quadric to `q` (a wedge's slice): the triangle weighs `area`
+/// (its [`triangle_weight`], not its area itself), and
 /// channel `j` is the linear field `g[j]·p + d[j]`, weighted by `weights[j]` in the error (the
 /// gradient sums stay unweighted, so that optimal values come out in the channel's own units).
 pub(crate) fn add_attribute_plane(

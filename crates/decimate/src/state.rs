@@ -112,12 +112,11 @@ impl<'m> State<'m> {
             // Both are filled in parallel below.
             quadric: Vec::new(),
             kind: Vec::new(),
-            importance: if o.curvature_weight > 0.0 {
-                o.importance.clone()
-            } else {
-                Vec::new()
+            importance: match &o.guidance {
+                Some(g) if g.weight > 0.0 => g.importance.clone(),
+                _ => Vec::new(),
             },
-            lambda: o.curvature_weight as f64,
+            lambda: o.guidance.as_ref().map_or(0.0, |g| g.weight as f64),
             dead: vec![false; n],
             tris,
             corners,

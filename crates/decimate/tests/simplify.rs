@@ -2,7 +2,7 @@
 
 use std::cell::Cell;
 
-use curvlod_decimate::{simplify, Engine, SimplifyOptions, StopReason, Target};
+use curvlod_decimate::{simplify, Engine, Guidance, SimplifyOptions, StopReason, Target};
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
 
@@ -21,17 +21,11 @@ fn each_engine(test: impl Fn()) {
 
 /// The default options, with the engine of [`each_engine`].
 fn defaults() -> SimplifyOptions {
-    SimplifyOptions {
-        engine: ENGINE.get(),
-        ..SimplifyOptions::default()
-    }
+    SimplifyOptions::default().with_engine(ENGINE.get())
 }
 
 fn to(n: usize) -> SimplifyOptions {
-    SimplifyOptions {
-        target: Target::Triangles(n),
-        ..defaults()
-    }
+    defaults().with_target(Target::Triangles(n))
 }
 
 fn is_manifold(m: &Mesh) -> bool {
@@ -174,14 +168,7 @@ fn lock_border_keeps_every_boundary_vertex() {
             .flat_map(|e| e.v)
             .map(|v| m.positions()[v as usize])
             .collect();
-        let out = simplify(
-            &m,
-            &SimplifyOptions {
-                lock_border: true,
-                ..to(150)
-            },
-        )
-        .unwrap();
+        let out = simplify(&m, &to(150).with_lock_border(true)).unwrap();
         for p in &boundary {
             assert!(
                 out.mesh.positions().contains(p),
@@ -273,14 +260,7 @@ fn uv_seams_stay_seams_and_charts_do_not_mix() {
 fn without_attributes_the_cube_collapses_across_its_charts() {
     each_engine(|| {
         let m = cube_with_uv_seams(6);
-        let out = simplify(
-            &m,
-            &SimplifyOptions {
-                attributes: false,
-                ..to(12)
-            },
-        )
-        .unwrap();
+        let out = simplify(&m, &to(12).with_attributes(false)).unwrap();
         assert!(out.mesh.attributes().is_empty());
         assert_eq!(out.mesh.triangle_count(), 12);
     });
@@ -330,21 +310,13 @@ fn zero_curvature_weight_is_plain_qem_exactly_and_a_positive_one_protects_import
         let plain = simplify(&m, &to(600)).unwrap();
         let zero = simplify(
             &m,
-            &SimplifyOptions {
-                importance: importance.clone(),
-                curvature_weight: 0.0,
-                ..to(600)
-            },
+            &to(600).with_guidance(Some(Guidance::new(0.0, importance.clone()))),
         )
         .unwrap();
         assert_eq!(plain, zero);
         let weighted = simplify(
             &m,
-            &SimplifyOptions {
-                importance,
-                curvature_weight: 20.0,
-                ..to(600)
-            },
+            &to(600).with_guidance(Some(Guidance::new(20.0, importance))),
         )
         .unwrap();
         let upper = |m: &Mesh| m.positions().iter().filter(|p| p.z > 0.0).count();
@@ -356,14 +328,7 @@ fn zero_curvature_weight_is_plain_qem_exactly_and_a_positive_one_protects_import
 fn an_error_bound_stops_the_run_and_is_respected() {
     each_engine(|| {
         let m = bumpy_sphere(4, 6);
-        let out = simplify(
-            &m,
-            &SimplifyOptions {
-                max_error: Some(0.002),
-                ..to(0)
-            },
-        )
-        .unwrap();
+        let out = simplify(&m, &to(0).with_max_error(Some(0.002))).unwrap();
         assert_eq!(out.report.stop, StopReason::ErrorBound);
         assert!(out.report.max_error <= 0.002);
         assert!(out.report.triangles < m.triangle_count() && out.report.triangles > 20);
@@ -416,14 +381,7 @@ fn replaying_the_whole_record_gives_the_output_and_levels_come_from_one_run() {
 fn a_ratio_target_rounds_to_the_nearest_count() {
     each_engine(|| {
         let m = bumpy_sphere(3, 7);
-        let out = simplify(
-            &m,
-            &SimplifyOptions {
-                target: Target::Ratio(0.25),
-                ..defaults()
-            },
-        )
-        .unwrap();
+        let out = simplify(&m, &defaults().with_target(Target::Ratio(0.25))).unwrap();
         assert_eq!(out.report.target_triangles, 320);
         assert_eq!(out.report.triangles, 320);
     });
@@ -434,22 +392,11 @@ fn bad_options_are_errors() {
     each_engine(|| {
         let m = shapes::icosphere(1.0, 1);
         for o in [
-            SimplifyOptions {
-                target: Target::Ratio(1.5),
-                ..defaults()
-            },
-            SimplifyOptions {
-                curvature_weight: 1.0,
-                ..defaults()
-            },
-            SimplifyOptions {
-                locked_vertices: vec![1000],
-                ..defaults()
-            },
-            SimplifyOptions {
-                max_error: Some(f32::NAN),
-                ..defaults()
-            },
+            defaults().with_target(Target::Ratio(1.5)),
+            // A weight without one importance value per position.
+            defaults().with_guidance(Some(Guidance::new(1.0, Vec::new()))),
+            defaults().with_locked_vertices(vec![1000]),
+            defaults().with_max_error(Some(f32::NAN)),
         ] {
             assert!(simplify(&m, &o).is_err());
         }
@@ -482,7 +429,8 @@ proptest! {
         let triangles: Vec<[u32; 3]> = faces.iter().map(|&(a, b, c)| [(a % n) as u32, (b % n) as u32, (c % n) as u32]).collect();
         let m = Mesh::from_triangles(positions, triangles).unwrap();
         let before = m.topology_report();
-        let out = simplify(&m, &SimplifyOptions { target: Target::Ratio(ratio), ..defaults() }).unwrap();
+        let out = simplify(&m, &defaults()
+.with_target(Target::Ratio(ratio))).unwrap();
         let after = out.mesh.topology_report();
         prop_assert!(out.report.triangles <= m.triangle_count());
         prop_assert!(after.nonmanifold_edges <= before.nonmanifold_edges + before.duplicate_faces);
@@ -537,11 +485,9 @@ fn the_output_does_not_depend_on_the_thread_count() {
     let meshes = [bumpy_sphere(5, 9), cube_with_uv_seams(12)];
     for engine in [Engine::Greedy, Engine::Passes] {
         for m in &meshes {
-            let options = SimplifyOptions {
-                target: Target::Ratio(0.05),
-                engine,
-                ..SimplifyOptions::default()
-            };
+            let options = SimplifyOptions::default()
+                .with_target(Target::Ratio(0.05))
+                .with_engine(engine);
             let runs: Vec<_> = [1, 2, 4]
                 .into_iter()
                 .map(|threads| {
@@ -567,11 +513,9 @@ fn the_passes_engine_stays_close_to_the_greedy_order() {
     let run = |engine| {
         simplify(
             &m,
-            &SimplifyOptions {
-                target: Target::Ratio(0.05),
-                engine,
-                ..SimplifyOptions::default()
-            },
+            &SimplifyOptions::default()
+                .with_target(Target::Ratio(0.05))
+                .with_engine(engine),
         )
         .unwrap()
     };

@@ -6,7 +6,7 @@ use std::path::Path;
 use serde_json::{json, Value};
 
 use crate::model::{Material, Model};
-use crate::scene::{Image, Scene, Texture};
+use curvlod_scene::{Image, Scene, Texture};
 
 /// The base colour of the material given to models that name none: a light neutral grey.
 const DEFAULT_BASE_COLOR: [f32; 4] = [0.8, 0.8, 0.8, 1.0];

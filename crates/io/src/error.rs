@@ -43,6 +43,9 @@ pub enum ErrorKind {
     /// The extension names no known format.
     #[error("unknown mesh extension {0:?} (known: obj, ply, stl, off, gltf, glb)")]
     UnknownExtension(String),
+    /// [`crate::write`] has no writer for the extension.
+    #[error("cannot write {0:?} files: the output must end in .ply, .obj or .glb")]
+    UnsupportedOutput(String),
     /// The content is not the format the extension promises (a PNG named `.ply`).
     #[error("not a {format} file: {found}")]
     NotAMesh {

@@ -16,8 +16,8 @@ use serde_json::Value;
 use crate::error::{Error, ErrorKind, Location};
 use crate::gltf_decode;
 use crate::model::{Format, Material, Model};
-use crate::scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform};
 use crate::text::describe_content;
+use curvlod_scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform};
 
 /// Extensions that compress geometry which curvlod does not decode, and names (none since
 /// Draco and meshopt are decoded; kept so that a new one is named for what it is).
@@ -777,7 +777,7 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Model, Error> {
             }
         })
         .collect();
-    let mesh = scene.flatten().map_err(|kind| err(None, kind))?;
+    let mesh = scene.flatten().map_err(|e| err(None, ErrorKind::Mesh(e)))?;
     Ok(Model {
         format,
         mesh,

@@ -6,7 +6,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use crate::error::{Error, ErrorKind};
-use crate::scene::{Scene, Transform};
+use curvlod_scene::{Scene, Transform};
 
 const FLOAT: u32 = 5126;
 const UNSIGNED_INT: u32 = 5125;

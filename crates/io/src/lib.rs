@@ -55,7 +55,7 @@ mod model;
 mod obj;
 mod off;
 mod ply;
-mod scene;
+
 mod stl;
 mod text;
 
@@ -65,13 +65,15 @@ use std::path::Path;
 
 pub use convert::scene_of;
 pub use curvlod_mesh::Mesh;
+pub use curvlod_scene::{
+    Image, Node, Primitive, Scene, SceneMesh, Texture, Transform, NO_MATERIAL,
+};
 pub use error::{Error, ErrorKind, Location};
 pub use gltf_decode::{MAX_DECODED_BYTES, MAX_DECODED_RATIO};
 pub use gltf_write::{glb_bytes, glb_bytes_with, write_glb, write_glb_with, GlbOptions, GlbSizes};
 pub use model::{Format, Material, Model, ObjGroup, PlyEncoding};
 pub use obj::write_obj;
 pub use ply::write_ply;
-pub use scene::{Image, Node, Primitive, Scene, SceneMesh, Texture, Transform, NO_MATERIAL};
 
 /// Reads a mesh file, choosing the reader by the file extension (case-insensitive): `obj`,
 /// `ply`, `stl`, `off`, `gltf`, `glb`. The content is checked too: a PNG renamed `.ply` is an
@@ -103,6 +105,39 @@ pub fn read_bytes(path: impl AsRef<Path>, bytes: &[u8]) -> Result<Model, Error> 
         return Err(Error::new(path, None, ErrorKind::NoTriangles));
     }
     Ok(model)
+}
+
+/// The formats [`write`] chooses from by extension.
+pub const WRITE_EXTENSIONS: [&str; 3] = ["ply", "obj", "glb"];
+
+/// Writes `model.mesh` atomically, in the format `path`'s extension names (mirroring
+/// [`read`]): `.ply` (with its per-vertex scalars), `.obj` (with `model.materials` in an MTL
+/// file beside it) or `.glb` (one node, with the materials, textures, samplers and images of
+/// `model.scene` when there is one, laid out as `glb` says). Other extensions are refused
+/// with [`ErrorKind::UnsupportedOutput`].
+pub fn write(path: impl AsRef<Path>, model: &Model, glb: &GlbOptions) -> Result<(), Error> {
+    let path = path.as_ref();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    match ext.as_str() {
+        "ply" => write_ply(path, &model.mesh),
+        "obj" => write_obj(path, &model.mesh, &model.materials),
+        "glb" => {
+            let source = model.scene.clone().unwrap_or_default();
+            let mut scene = Scene::from_mesh(&model.mesh, source.materials)
+                .map_err(|e| Error::new(path, None, ErrorKind::Mesh(e)))?;
+            scene.textures = source.textures;
+            scene.samplers = source.samplers;
+            scene.images = source.images;
+            scene.extensions_used = source.extensions_used;
+            scene.extensions_required = source.extensions_required;
+            write_glb_with(path, &scene, glb).map(|_| ())
+        }
+        _ => Err(Error::new(path, None, ErrorKind::UnsupportedOutput(ext))),
+    }
 }
 
 /// The lower-case extension of `path`, if it names a known format.

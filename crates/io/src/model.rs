@@ -4,7 +4,7 @@ use std::fmt;
 
 use curvlod_mesh::Mesh;
 
-use crate::scene::Scene;
+use curvlod_scene::Scene;
 
 /// How a PLY file stores its data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

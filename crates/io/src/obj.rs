@@ -1,14 +1,11 @@
 //! Wavefront OBJ (+ MTL): a hand-written reader, and an OBJ writer.
 //!
-//! Hand-written rather than through tobj (which DESIGN.md names for OBJ): tobj allocates a
-//! string per line and a vector per face, hashes every (v, vt, vn) tuple even when faces
-//! name positions only, and reports errors without a line, so that we needed a second pass
-//! over the text to find it. Read + weld of the 199k-triangle turbine blade as OBJ measured
-//! 0.46–0.62 M triangles/s that way, against the goal of 1 M/s (issue 2). This reader makes
-//! one pass over the text, parses numbers with `str::parse` (the standard library's exact
-//! Eisel–Lemire parser), and builds wedges without any map when faces name positions only:
-//! 3.1 M triangles/s in `benches/read.rs` on the same shared 2-core machine, and 389 M
-//! instructions per read of the blade against 988 M through tobj (callgrind). tobj still
+//! Hand-written rather than through tobj (the obvious crate for OBJ), for speed and for errors
+//! with their line: tobj allocates per line and per face, hashes every (v, vt, vn) tuple even
+//! when faces name positions only, and reports errors without a line. This reader makes one
+//! pass over the text, parses numbers with `str::parse` (the standard library's exact
+//! Eisel–Lemire parser), and builds wedges without any map when faces name positions only;
+//! BENCHMARKS.md "Reading" has the numbers (2.5× fewer instructions than tobj). tobj still
 //! parses `.mtl` libraries ([`tobj::load_mtl`]).
 //!
 //! What it reads:
@@ -36,8 +33,8 @@ use curvlod_mesh::{Mesh, MeshBuilder, Vec2, Vec3, Vec4};
 
 use crate::error::{Error, ErrorKind, Location};
 use crate::model::{Format, Material, Model, ObjGroup};
-use crate::scene::NO_MATERIAL;
 use crate::text::known_signature;
+use curvlod_scene::NO_MATERIAL;
 
 /// Joins `\`-continued lines. The joined statement keeps the line number of its first line,
 /// and blank lines are appended after it so that every later line keeps its number.

@@ -6,9 +6,7 @@
 //! vertex and face row, and has no `tristrips` support. A binary vertex element of fixed
 //! stride is read column by column, and triangle rows of a face element go straight into the
 //! triangle list ([`TriangleRows`]); the general row path remains for polygons, strips and
-//! lists in vertex rows. Read + weld of the turbine blade (199k triangles) went from 100 M to
-//! 46 M instructions (callgrind) with these two paths and a builder that no longer checks
-//! its mesh twice: 12 M triangles/s in `benches/read.rs` (bunny, 69k: 27 M/s), shared 2-core machine.
+//! lists in vertex rows. BENCHMARKS.md "Reading" has what these two paths gained.
 
 use std::io::Write;
 use std::path::Path;

@@ -1,5 +1,5 @@
 //! Compressed and quantized glTF input (EXT_meshopt_compression, KHR_mesh_quantization), the
-//! misreads of issue 15 (Latin-1 OBJ names, non-Wavefront .obj, a PLY header's bare text line,
+//! misreads a corpus sweep found (Latin-1 OBJ names, non-Wavefront .obj, a PLY header's bare text line,
 //! a .gltf whose buffer file is missing) and hostile input that must not allocate what the
 //! file cannot hold.
 

@@ -10,8 +10,8 @@
 //! children keeps them and hands its mesh to a new child, so a lower level never replaces a
 //! subtree. `MSFT_lod` is added to `extensionsUsed`, never to `extensionsRequired`.
 
-use curvlod_decimate::Progress;
-use curvlod_io::{Node, Scene, SceneMesh, Transform};
+use curvlod_decimate::{Guidance, Progress};
+use curvlod_scene::{Node, Scene, SceneMesh, Transform};
 use serde::Serialize;
 use serde_json::{json, Value};
 
@@ -38,9 +38,10 @@ pub struct BundleReport {
     pub measure_seconds: f64,
 }
 
-/// Gives the decimator's per-position importance for a source mesh: called with the mesh's
-/// index and its merged primitives.
-pub type Importance<'a, E> = dyn FnMut(usize, &curvlod_mesh::Mesh) -> Result<Vec<f32>, E> + 'a;
+/// Gives the decimator's guidance for a source mesh (`None`: plain quadric error): called
+/// with the mesh's index and its merged primitives.
+pub type Importance<'a, E> =
+    dyn FnMut(usize, &curvlod_mesh::Mesh) -> Result<Option<Guidance>, E> + 'a;
 
 /// What [`bundle`] made: the scene with `MSFT_lod` nodes, a report per source mesh, and
 /// where each source mesh's levels are, for writing levels one by one.
@@ -81,14 +82,18 @@ impl Bundle {
 
 /// Builds a chain for every mesh that a node of `scene` instances and returns the scene with
 /// `MSFT_lod` nodes added, with one report per mesh. `importance(mesh_index, merged_mesh)`
-/// gives the per-position importance for the decimator (an empty vector for plain QEM);
-/// `progress(mesh_index, p)` sees each decimation run.
+/// gives each mesh's guidance for the decimator (`None` for plain QEM): guidance is per mesh,
+/// so `options.simplify.guidance` must be `None` ([`LodError::GuidancePerMesh`] otherwise).
+/// `progress` sees each decimation run, with [`Progress::item`] the scene mesh's index.
 pub fn bundle<E: From<LodError>>(
     scene: &Scene,
     options: &LodOptions,
     importance: &mut Importance<E>,
-    progress: &mut dyn FnMut(usize, Progress),
+    progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Bundle, E> {
+    if options.simplify.guidance.is_some() {
+        return Err(E::from(LodError::GuidancePerMesh));
+    }
     if let Some(n) = scene.nodes.iter().position(|n| !n.transform.is_finite()) {
         return Err(E::from(LodError::Node {
             node: n,
@@ -110,8 +115,9 @@ pub fn bundle<E: From<LodError>>(
         let source = &scene.meshes[m];
         let merged = merge_mesh(source).map_err(|message| LodError::Scene { mesh: m, message })?;
         let mut opts = options.clone();
-        opts.simplify.importance = importance(m, &merged)?;
-        let chain = LodChain::build(&merged, &opts, &mut |p| progress(m, p)).map_err(E::from)?;
+        opts.simplify.guidance = importance(m, &merged)?;
+        let chain =
+            LodChain::build(&merged, &opts, &|p| progress(p.on_item(m))).map_err(E::from)?;
         let mut ids = Vec::with_capacity(chain.levels.len());
         for (k, level) in chain.levels.iter().enumerate() {
             if k == 0 && level.target_triangles >= merged.triangle_count() {

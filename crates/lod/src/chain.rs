@@ -77,11 +77,11 @@ impl Measure {
                 per_triangle, min, ..
             } => {
                 let want = (4.0 * per_triangle * triangles as f64).ceil() as usize;
-                MetricsOptions {
-                    samples: want.clamp(min.min(metrics.samples), metrics.samples),
-                    edge_samples: want.clamp(min.min(metrics.edge_samples), metrics.edge_samples),
-                    ..*metrics
-                }
+                (*metrics)
+                    .with_samples(want.clamp(min.min(metrics.samples), metrics.samples))
+                    .with_edge_samples(
+                        want.clamp(min.min(metrics.edge_samples), metrics.edge_samples),
+                    )
             }
         }
     }
@@ -104,12 +104,12 @@ impl Measure {
 
 /// Options of [`LodChain::build`].
 #[derive(Clone, Debug, Default)]
+#[non_exhaustive]
 pub struct LodOptions {
     /// The levels. Default: ratios 1, 1/2, 1/4, 1/8, 1/16.
     pub levels: Levels,
     /// The decimator's options; `target` and `max_error` are set by the chain. Default: the
-    /// decimator's defaults (plain quadric error unless `curvature_weight` and `importance`
-    /// are set).
+    /// decimator's defaults (plain quadric error unless `guidance` is set).
     pub simplify: SimplifyOptions,
     /// How levels are sampled. Default: `MetricsOptions::default()`.
     pub metrics: MetricsOptions,
@@ -117,6 +117,38 @@ pub struct LodOptions {
     pub measure: Measure,
     /// How errors become screen-coverage hints. Default: `Coverage::default()`.
     pub coverage: Coverage,
+}
+
+impl LodOptions {
+    /// This value with [`LodOptions::levels`] set to `levels`.
+    pub fn with_levels(mut self, levels: Levels) -> Self {
+        self.levels = levels;
+        self
+    }
+
+    /// This value with [`LodOptions::simplify`] set to `simplify`.
+    pub fn with_simplify(mut self, simplify: SimplifyOptions) -> Self {
+        self.simplify = simplify;
+        self
+    }
+
+    /// This value with [`LodOptions::metrics`] set to `metrics`.
+    pub fn with_metrics(mut self, metrics: MetricsOptions) -> Self {
+        self.metrics = metrics;
+        self
+    }
+
+    /// This value with [`LodOptions::measure`] set to `measure`.
+    pub fn with_measure(mut self, measure: Measure) -> Self {
+        self.measure = measure;
+        self
+    }
+
+    /// This value with [`LodOptions::coverage`] set to `coverage`.
+    pub fn with_coverage(mut self, coverage: Coverage) -> Self {
+        self.coverage = coverage;
+        self
+    }
 }
 
 /// One level of a chain.
@@ -178,7 +210,7 @@ impl LodChain {
     pub fn build(
         mesh: &Mesh,
         options: &LodOptions,
-        progress: &mut dyn FnMut(Progress),
+        progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<LodChain, LodError> {
         let n = mesh.triangle_count();
         let mut simplify = options.simplify.clone();
@@ -342,12 +374,15 @@ fn costliest_removed(
         .collect()
 }
 
-fn check(values: &[f32], ok: impl Fn(f32) -> bool, what: &str) -> Result<(), LodError> {
+fn check(values: &[f32], ok: impl Fn(f32) -> bool, what: &'static str) -> Result<(), LodError> {
     if values.is_empty() {
-        return Err(LodError::Levels("no levels given".into()));
+        return Err(LodError::NoLevels);
     }
     match values.iter().find(|&&x| !x.is_finite() || !ok(x)) {
-        Some(x) => Err(LodError::Levels(format!("{what}, got {x}"))),
+        Some(&value) => Err(LodError::BadLevel {
+            value,
+            expected: what,
+        }),
         None => Ok(()),
     }
 }

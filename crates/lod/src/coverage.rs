@@ -20,11 +20,26 @@ use serde::Serialize;
 /// becomes good enough; the last level is shown down to the coverage at which the whole
 /// object is one pixel across, below which nothing is drawn (the spec's "nothing rendered").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct Coverage {
     /// Viewport size in pixels (the shorter side). Default 1080.
     pub resolution: f32,
     /// The error, in pixels, a level may show. Default 1.
     pub pixel_error: f32,
+}
+
+impl Coverage {
+    /// This value with [`Coverage::resolution`] set to `resolution`.
+    pub fn with_resolution(mut self, resolution: f32) -> Self {
+        self.resolution = resolution;
+        self
+    }
+
+    /// This value with [`Coverage::pixel_error`] set to `pixel_error`.
+    pub fn with_pixel_error(mut self, pixel_error: f32) -> Self {
+        self.pixel_error = pixel_error;
+        self
+    }
 }
 
 impl Default for Coverage {

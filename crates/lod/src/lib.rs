@@ -25,10 +25,23 @@ use thiserror::Error;
 
 /// What can go wrong while building a chain or a bundle.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum LodError {
-    /// The level list is empty or holds a value out of range.
-    #[error("bad LOD levels: {0}")]
-    Levels(String),
+    /// The level list is empty.
+    #[error("bad LOD levels: no levels given")]
+    NoLevels,
+    /// A level is out of range.
+    #[error("bad LOD levels: {expected}, got {value}")]
+    BadLevel {
+        /// The level as given.
+        value: f32,
+        /// What a level must be.
+        expected: &'static str,
+    },
+    /// [`bundle`] was given guidance in its options: guidance is per mesh, through its
+    /// importance callback.
+    #[error("guidance is per mesh: give it through the bundle's importance callback, not in the options")]
+    GuidancePerMesh,
     /// The decimator refused its options.
     #[error(transparent)]
     Decimate(#[from] curvlod_decimate::DecimateError),
@@ -56,4 +69,4 @@ pub enum LodError {
     },
 }
 
-pub use curvlod_io::Scene;
+pub use curvlod_scene::Scene;

@@ -8,14 +8,11 @@ use curvlod_metrics::MetricsOptions;
 use serde_json::json;
 
 fn quick() -> LodOptions {
-    LodOptions {
-        metrics: MetricsOptions {
-            samples: 5_000,
-            edge_samples: 5_000,
-            ..MetricsOptions::default()
-        },
-        ..LodOptions::default()
-    }
+    LodOptions::default().with_metrics(
+        MetricsOptions::default()
+            .with_samples(5_000)
+            .with_edge_samples(5_000),
+    )
 }
 
 #[test]
@@ -66,11 +63,9 @@ fn every_level_equals_a_direct_run_to_its_count() {
         for level in &chain.levels[1..] {
             let direct = simplify(
                 &mesh,
-                &SimplifyOptions {
-                    target: Target::Triangles(level.target_triangles),
-                    engine,
-                    ..SimplifyOptions::default()
-                },
+                &SimplifyOptions::default()
+                    .with_target(Target::Triangles(level.target_triangles))
+                    .with_engine(engine),
             )
             .unwrap();
             assert_eq!(
@@ -85,10 +80,7 @@ fn every_level_equals_a_direct_run_to_its_count() {
 #[test]
 fn error_bounded_levels_respect_their_bounds() {
     let mesh = shapes::bumpy_blob(3);
-    let options = LodOptions {
-        levels: Levels::MaxErrors(vec![0.0, 0.0005, 0.002, 0.01]),
-        ..quick()
-    };
+    let options = quick().with_levels(Levels::MaxErrors(vec![0.0, 0.0005, 0.002, 0.01]));
     let chain = LodChain::build(&mesh, &options, &mut |_| {}).unwrap();
     assert_eq!(chain.levels.len(), 4);
     // Bound 0 keeps the collapses that cost nothing: the blob's flat base loses triangles, the
@@ -124,10 +116,7 @@ fn bad_levels_are_refused() {
         Levels::Ratios(vec![f32::NAN]),
         Levels::MaxErrors(vec![-0.1]),
     ] {
-        let options = LodOptions {
-            levels: levels.clone(),
-            ..quick()
-        };
+        let options = quick().with_levels(levels.clone());
         assert!(
             LodChain::build(&mesh, &options, &mut |_| {}).is_err(),
             "{levels:?}"
@@ -142,8 +131,7 @@ fn the_bundle_marks_lod0_and_keeps_lower_levels_out_of_the_tree() {
         json!({"name": "clay", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.5, 0.3, 1.0]}});
     let mut scene = Scene::from_mesh(&mesh, vec![material]).unwrap();
     scene.nodes[0].name = Some("blob".into());
-    let made =
-        bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(Vec::new()), &mut |_, _| {}).unwrap();
+    let made = bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(None), &|_| {}).unwrap();
     let (out, reports) = (&made.scene, &made.reports);
     assert_eq!(reports.len(), 1);
     assert_eq!(reports[0].levels.len(), 5);
@@ -205,11 +193,8 @@ fn a_mesh_node_with_children_hands_its_mesh_to_a_new_child() {
         ..Node::default()
     });
     scene.nodes[0].children.push(1);
-    let options = LodOptions {
-        levels: Levels::Ratios(vec![1.0, 0.25]),
-        ..quick()
-    };
-    let out = bundle::<LodError>(&scene, &options, &mut |_, _| Ok(Vec::new()), &mut |_, _| {})
+    let options = quick().with_levels(Levels::Ratios(vec![1.0, 0.25]));
+    let out = bundle::<LodError>(&scene, &options, &mut |_, _| Ok(None), &|_| {})
         .unwrap()
         .scene;
     assert_eq!(out.nodes[0].mesh, None);
@@ -229,7 +214,7 @@ fn a_non_finite_node_transform_is_refused() {
         rotation: [0.0, 0.0, 0.0, 1.0],
         scale: [1.0; 3],
     };
-    let err = bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(Vec::new()), &mut |_, _| {})
+    let err = bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(None), &|_| {})
         .err()
         .expect("a NaN transform is refused");
     assert!(matches!(err, LodError::Node { node: 0, .. }), "{err}");

@@ -45,8 +45,8 @@ impl Aabb {
 }
 
 /// The map from model space to the unit cube: `p' = (p - offset) * scale`, so that the bounding
-/// box's smallest corner goes to the origin and its longest side to length 1 (the paper's
-/// "bounded by a unit cube").
+/// box's smallest corner goes to the origin and its longest side to length 1 (the model
+/// "bounded by a unit cube" of "Analysis of surface curvature for polygonal models").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Normalization {
     /// Subtracted first (the bounding box's smallest corner).

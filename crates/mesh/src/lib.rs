@@ -16,12 +16,14 @@
 
 mod builder;
 mod geometry;
+mod progress;
 pub mod shapes;
 mod topology;
 
 pub use builder::{MeshBuilder, Weld};
 pub use geometry::{Aabb, Normalization};
 pub use glam::{Vec2, Vec3, Vec4};
+pub use progress::Progress;
 pub use topology::{Edge, Topology, TopologyReport};
 
 use thiserror::Error;

@@ -14,7 +14,6 @@
 //! * [`CurvaturePreservation`]: two per-vertex fields (a curvature or any scalar) compared at
 //!   matching points, each interpolated in its own mesh;
 //! * [`TriangleQuality`]: smallest angles and the share of slivers (no second mesh needed);
-//! * [`render`]: a small software rasterizer, so that results can be looked at side by side;
 //! * [`screen`]: image-space fidelity, original and level rendered from 14 fixed views and
 //!   compared by silhouette, depth and FLIP.
 //!
@@ -33,7 +32,6 @@ mod distance;
 mod nearest;
 mod normals;
 mod quality;
-pub mod render;
 mod sampling;
 pub mod screen;
 
@@ -76,6 +74,7 @@ pub enum MetricsError {
 
 /// How to sample and summarize.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct MetricsOptions {
     /// Area-weighted random samples per surface, on top of the vertices. Default 100 000:
     /// enough that mean and RMS vary by well under 1 % between seeds on a scanned model, while
@@ -97,6 +96,38 @@ pub struct MetricsOptions {
     /// The percentile of the normal deviation to report, 0 to 100. Default 95: the max alone is
     /// one worst sample, often a single flipped sliver.
     pub normal_percentile: f64,
+}
+
+impl MetricsOptions {
+    /// This value with [`MetricsOptions::samples`] set to `samples`.
+    pub fn with_samples(mut self, samples: usize) -> Self {
+        self.samples = samples;
+        self
+    }
+
+    /// This value with [`MetricsOptions::edge_samples`] set to `edge_samples`.
+    pub fn with_edge_samples(mut self, edge_samples: usize) -> Self {
+        self.edge_samples = edge_samples;
+        self
+    }
+
+    /// This value with [`MetricsOptions::include_vertices`] set to `include_vertices`.
+    pub fn with_include_vertices(mut self, include_vertices: bool) -> Self {
+        self.include_vertices = include_vertices;
+        self
+    }
+
+    /// This value with [`MetricsOptions::seed`] set to `seed`.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// This value with [`MetricsOptions::normal_percentile`] set to `normal_percentile`.
+    pub fn with_normal_percentile(mut self, normal_percentile: f64) -> Self {
+        self.normal_percentile = normal_percentile;
+        self
+    }
 }
 
 impl MetricsOptions {
@@ -194,14 +225,11 @@ impl<'a> Reference<'a> {
         // are there for the refinement near the max.
         let vertices = simplified.vertex_count();
         let factor = budget as f64 / vertices.max(self.options.samples).max(1) as f64;
-        let options = MetricsOptions {
-            samples: if factor >= 1.0 {
-                self.options.samples
-            } else {
-                (self.options.samples as f64 * factor).ceil() as usize
-            },
-            ..self.options
-        };
+        let options = self.options.with_samples(if factor >= 1.0 {
+            self.options.samples
+        } else {
+            (self.options.samples as f64 * factor).ceil() as usize
+        });
         let (index, samples) = rayon::join(
             || SurfaceIndex::new(simplified),
             || sample_surface(simplified, &options),
@@ -452,11 +480,9 @@ mod tests {
     use glam::{Quat, Vec3};
 
     fn options(samples: usize) -> MetricsOptions {
-        MetricsOptions {
-            samples,
-            edge_samples: samples,
-            ..MetricsOptions::default()
-        }
+        MetricsOptions::default()
+            .with_samples(samples)
+            .with_edge_samples(samples)
     }
 
     fn moved(mesh: &Mesh, f: impl Fn(Vec3) -> Vec3) -> Mesh {

@@ -528,13 +528,11 @@ mod tests {
     use curvlod_mesh::shapes;
 
     fn faces_only(samples: usize, seed: u64) -> MetricsOptions {
-        MetricsOptions {
-            samples,
-            edge_samples: 0,
-            include_vertices: false,
-            seed,
-            ..MetricsOptions::default()
-        }
+        MetricsOptions::default()
+            .with_samples(samples)
+            .with_edge_samples(0)
+            .with_include_vertices(false)
+            .with_seed(seed)
     }
 
     #[test]
@@ -557,10 +555,7 @@ mod tests {
             vec![[0, 1, 2]],
         )
         .unwrap();
-        let options = MetricsOptions {
-            include_vertices: true,
-            ..faces_only(3, 1)
-        };
+        let options = faces_only(3, 1).with_include_vertices(true);
         let s = sample_surface(&m, &options);
         assert_eq!(s.len(), 6);
         assert!(
@@ -578,10 +573,7 @@ mod tests {
             vec![[0, 1, 2]],
         )
         .unwrap();
-        let options = MetricsOptions {
-            edge_samples: 12,
-            ..faces_only(0, 1)
-        };
+        let options = faces_only(0, 1).with_edge_samples(12);
         let s = sample_surface(&m, &options);
         let along_x: Vec<f64> = s
             .iter()

@@ -32,7 +32,6 @@ use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::render::RgbaImage;
 use crate::MetricsError;
 
 /// Views per comparison: the 6 axes and the 8 diagonals.
@@ -77,13 +76,39 @@ pub fn view_directions() -> [DVec3; VIEW_COUNT] {
     out
 }
 
+/// An RGBA image, 8 bits per channel, rows from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RgbaImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width · height · 4` bytes, row by row.
+    pub pixels: Vec<u8>,
+}
+
 /// How to render and compare.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ScreenOptions {
     /// The side of each view in pixels. Default 256.
     pub resolution: u32,
     /// FLIP's viewing condition. Default [`DEFAULT_PIXELS_PER_DEGREE`].
     pub pixels_per_degree: f32,
+}
+
+impl ScreenOptions {
+    /// This value with [`ScreenOptions::resolution`] set to `resolution`.
+    pub fn with_resolution(mut self, resolution: u32) -> Self {
+        self.resolution = resolution;
+        self
+    }
+
+    /// This value with [`ScreenOptions::pixels_per_degree`] set to `pixels_per_degree`.
+    pub fn with_pixels_per_degree(mut self, pixels_per_degree: f32) -> Self {
+        self.pixels_per_degree = pixels_per_degree;
+        self
+    }
 }
 
 impl Default for ScreenOptions {
@@ -607,10 +632,7 @@ mod tests {
         let f = screen_fidelity(
             &original,
             &level,
-            &ScreenOptions {
-                resolution,
-                ..Default::default()
-            },
+            &ScreenOptions::default().with_resolution(resolution),
         )
         .unwrap();
         let pixels_per_unit = (1.0 - 2.0 * MARGIN) * resolution as f64 / (2.0 * r * 3f64.sqrt());
@@ -677,18 +699,12 @@ mod tests {
     #[test]
     fn bad_options_are_errors() {
         let mesh = shapes::bumpy_blob(1);
-        let zero = ScreenOptions {
-            resolution: 0,
-            ..Default::default()
-        };
+        let zero = ScreenOptions::default().with_resolution(0);
         assert_eq!(
             screen_fidelity(&mesh, &mesh, &zero),
             Err(MetricsError::BadResolution(0))
         );
-        let ppd = ScreenOptions {
-            pixels_per_degree: f32::NAN,
-            ..Default::default()
-        };
+        let ppd = ScreenOptions::default().with_pixels_per_degree(f32::NAN);
         assert!(screen_fidelity(&mesh, &mesh, &ppd).is_err());
     }
 }

@@ -147,10 +147,7 @@ fn one_sided_distances_agree_with_pymeshlab_within_two_percent_on_the_bunny() {
         result["triangles"].as_u64().unwrap()
     );
 
-    let options = MetricsOptions {
-        samples,
-        ..MetricsOptions::default()
-    };
+    let options = MetricsOptions::default().with_samples(samples);
     let ours = Comparison::new(&original, &simplified, &options)
         .unwrap()
         .distances();

@@ -225,19 +225,16 @@ fn simplify<'py>(
     return_collapses: bool,
     engine: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut options = SimplifyOptions {
-        target: Target::Triangles(target_count.unwrap_or(0)),
-        max_error,
-        lock_border,
-        curvature_weight,
-        ..SimplifyOptions::default()
-    };
+    let mut options = SimplifyOptions::default();
+    options.target = Target::Triangles(target_count.unwrap_or(0));
+    options.max_error = max_error;
+    options.lock_border = lock_border;
     engine_from(engine.as_deref(), &mut options)?;
     let (points, triangles) = (points.as_array(), triangles.as_array());
     let result = py.detach(|| -> PyResult<_> {
         let mesh = mesh_of(points, triangles)?;
-        options.importance =
-            curvlod_batch::importance(&mesh, curvature_weight, &radii, false).map_err(py_err)?;
+        options.guidance =
+            curvlod_batch::guidance(&mesh, curvature_weight, &radii, false).map_err(py_err)?;
         let out =
             curvlod_decimate::simplify(&mesh, &options).map_err(|e| value_err(e.to_string()))?;
         Ok((mesh.vertex_count(), mesh.triangle_count(), out))
@@ -303,10 +300,7 @@ fn curvature<'py>(
     let (points, triangles) = (points.as_array(), triangles.as_array());
     let values = py.detach(|| -> PyResult<Array2<f32>> {
         let mesh = mesh_of(points, triangles)?;
-        let options = curvlod_curvature::ControlSphereOptions {
-            absolute,
-            ..Default::default()
-        };
+        let options = curvlod_curvature::ControlSphereOptions::default().with_absolute(absolute);
         let field = curvlod_curvature::control_sphere(&mesh, &radii, &options)
             .map_err(|e| value_err(format!("cannot compute the curvature: {e}")))?;
         let rows = welded_index(&positions_of(points)?, mesh.positions());
@@ -547,7 +541,7 @@ fn default_job() -> String {
 fn lod(py: Python<'_>, path_in: PathBuf, path_out: PathBuf, job_json: &str) -> PyResult<String> {
     let job = job_of(job_json)?;
     let report = py
-        .detach(|| curvlod_batch::lod_file(&path_in, &path_out, &job, &mut |_| {}))
+        .detach(|| curvlod_batch::lod_file(&path_in, &path_out, &job, &|_| {}))
         .map_err(py_err)?;
     Ok(serde_json::to_string(&report).expect("plain data"))
 }

@@ -1,5 +1,5 @@
 //! Meshes whose voxelization is heavy for their size, shared by the tests, the benchmark and
-//! `examples/time_curvature` (included with `#[path]`).
+//! `time_curvature` (tools/harness) (included with `#[path]`).
 
 // Each includer uses only some of these.
 #![allow(dead_code)]

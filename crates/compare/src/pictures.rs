@@ -1,17 +1,17 @@
 //! compare's PNGs: the error against the triangle count per method (plotters), and the results
-//! side by side, rendered by curvlod-metrics' rasterizer.
+//! side by side, rendered by the rasterizer of [`crate::render`].
 
 use std::io::Cursor;
 
+use crate::render::{render, Camera, RenderOptions, Shading};
 use anyhow::Context as _;
 use curvlod_curvature::{control_sphere, ControlSphereOptions};
 use curvlod_mesh::Mesh;
-use curvlod_metrics::render::{render, Camera, RenderOptions, Shading};
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::ImageEncoder;
 use plotters::prelude::*;
 
-use super::Report;
+use crate::Report;
 
 /// Height of the method names above the pictures, and width of the level names to their left.
 const HEADER: u32 = 26;
@@ -22,7 +22,7 @@ const LEFT: u32 = 118;
 const PIXELS_PER_TRIANGLE_FOR_EDGES: u32 = 40;
 
 /// One distance of a report row.
-type Measure = fn(&super::Row) -> f64;
+type Measure = fn(&crate::Row) -> f64;
 
 /// The error plot: symmetric Hausdorff and RMS distance against the triangle count, one line
 /// per method, both axes logarithmic, and the mean FLIP over the 14 views when it was measured.
@@ -161,10 +161,7 @@ impl CurvatureColors {
     }
 
     fn raw(&self, mesh: &Mesh) -> anyhow::Result<Vec<f32>> {
-        let options = ControlSphereOptions {
-            absolute: true,
-            ..ControlSphereOptions::default()
-        };
+        let options = ControlSphereOptions::default().with_absolute(true);
         let field = control_sphere(mesh, &[self.radius], &options)
             .context("cannot compute the curvature colours")?;
         Ok(field
@@ -296,7 +293,7 @@ fn methods(report: &Report) -> Vec<String> {
 
 /// An RGB buffer as PNG bytes, compressed hard: the pictures are meant to be committed.
 /// An RGBA image of the rasterizer as PNG bytes (opaque: the alpha is dropped).
-pub fn rgba_png(image: &curvlod_metrics::render::RgbaImage) -> anyhow::Result<Vec<u8>> {
+pub fn rgba_png(image: &curvlod_metrics::screen::RgbaImage) -> anyhow::Result<Vec<u8>> {
     let rgb = image
         .pixels
         .chunks_exact(4)

@@ -6,6 +6,7 @@
 //! It returns an RGBA buffer; encoding it (PNG or anything else) is the caller's business.
 
 use curvlod_mesh::{Aabb, Mesh};
+use curvlod_metrics::screen::RgbaImage;
 use glam::{DVec2, DVec3};
 
 /// Where the camera looks from: this direction points from the model towards the eye.
@@ -133,17 +134,6 @@ impl Default for RenderOptions {
             background: [255, 255, 255, 255],
         }
     }
-}
-
-/// An RGBA image, 8 bits per channel, rows from the top.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RgbaImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width · height · 4` bytes, row by row.
-    pub pixels: Vec<u8>,
 }
 
 /// Renders `mesh` as `camera` sees it. Triangles are two-sided (scans are not always

@@ -4,7 +4,7 @@
 //! the medians the engine goals are stated in.
 //!
 //! ```text
-//! cargo run --release -p curvlod-decimate --example engines -- MESH... [--ratios 0.1,0.02] [--repeat 3] [--no-attributes]
+//! cargo run --release -p curvlod-harness --bin engines -- MESH... [--ratios 0.1,0.02] [--repeat 3] [--no-attributes]
 //! ```
 
 use std::time::Instant;
@@ -68,11 +68,11 @@ fn main() {
             .file_stem()
             .map_or(path.clone(), |s| s.to_string_lossy().into_owned());
         for &ratio in &ratios {
-            let options = |engine| SimplifyOptions {
-                target: Target::Ratio(ratio),
-                attributes,
-                engine,
-                ..SimplifyOptions::default()
+            let options = |engine| {
+                SimplifyOptions::default()
+                    .with_target(Target::Ratio(ratio))
+                    .with_attributes(attributes)
+                    .with_engine(engine)
             };
             let mut times = [Vec::new(), Vec::new()];
             let mut outs: [Option<Simplified>; 2] = [None, None];

@@ -18,7 +18,8 @@ fn skip(why: &str) {
 }
 
 fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    // The repository root: this crate is crates/cli.
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn shared() -> Option<PathBuf> {

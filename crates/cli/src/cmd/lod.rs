@@ -3,9 +3,7 @@
 use std::path::PathBuf;
 
 use clap::ArgGroup;
-use curvlod_batch::{lod_model_then, LodJob, LodReport, Stage};
-use curvlod_io::Scene;
-use curvlod_lod::{bundle, Bundle, LodOptions};
+use curvlod_batch::{lod_model_then, LodJob, LodReport};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::importance::CurvatureArgs;
@@ -113,14 +111,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         &args.input,
         &args.output,
         &args.lod.job(),
-        &mut |stage| match stage {
-            Stage::Curvature { mesh } => bar.set_message(format!("mesh {mesh}: curvature")),
-            Stage::Simplify { mesh, progress: p } => {
-                bar.set_message(format!("mesh {mesh}: simplify"));
-                bar.set_length(p.input_triangles.saturating_sub(p.target_triangles) as u64);
-                bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
-            }
-        },
+        &|p| show(&bar, p),
         &mut |scene, made| {
             if args.json && args.screen_resolution > 0 {
                 screen = screen::measure(scene, made, &args)?;
@@ -146,7 +137,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn progress_bar(quiet: bool) -> ProgressBar {
+pub fn progress_bar(quiet: bool) -> ProgressBar {
     if quiet {
         ProgressBar::hidden()
     } else {
@@ -157,29 +148,14 @@ fn progress_bar(quiet: bool) -> ProgressBar {
     }
 }
 
-/// Builds the bundle with a progress bar per decimation run (unless `quiet`).
-pub fn build(
-    quiet: bool,
-    scene: &Scene,
-    options: &LodOptions,
-    curvature: &CurvatureArgs,
-) -> anyhow::Result<Bundle> {
-    let bar = progress_bar(quiet);
-    let made = bundle::<anyhow::Error>(
-        scene,
-        options,
-        &mut |m, mesh| {
-            bar.set_message(format!("mesh {m}: curvature"));
-            curvature.importance(mesh)
-        },
-        &mut |m, p| {
-            bar.set_message(format!("mesh {m}: simplify"));
-            bar.set_length(p.input_triangles.saturating_sub(p.target_triangles) as u64);
-            bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
-        },
-    )?;
-    bar.finish_and_clear();
-    Ok(made)
+/// Shows a LOD job's progress: `mesh M: curvature`, then `mesh M: simplify` with the
+/// triangles removed.
+pub fn show(bar: &ProgressBar, p: curvlod_mesh::Progress) {
+    bar.set_message(format!("mesh {}: {}", p.item, p.stage));
+    if p.stage == "simplify" {
+        bar.set_length(p.total);
+        bar.set_position(p.done);
+    }
 }
 
 fn print_table(report: &LodReport) {
@@ -255,10 +231,7 @@ mod screen {
                 .map(|r| r.levels.iter().map(|l| l.coverage).collect())
                 .unwrap_or_default();
             let original = merged(&scene.meshes[*m])?;
-            let options = ScreenOptions {
-                resolution: args.screen_resolution,
-                ..ScreenOptions::default()
-            };
+            let options = ScreenOptions::default().with_resolution(args.screen_resolution);
             let fixed = ScreenReference::new(&original, &options)
                 .with_context(|| format!("cannot render mesh {m}"))?;
             let mut levels = Vec::new();
@@ -271,10 +244,7 @@ mod screen {
                 let switching_pixels =
                     args.lod.resolution as f64 * (4.0 * shown_from / std::f64::consts::PI).sqrt();
                 let at = |resolution| {
-                    let options = ScreenOptions {
-                        resolution,
-                        ..ScreenOptions::default()
-                    };
+                    let options = ScreenOptions::default().with_resolution(resolution);
                     ScreenReference::new(&original, &options)
                         .map(|r| r.compare(&level).summary())
                         .with_context(|| format!("cannot render mesh {m}"))

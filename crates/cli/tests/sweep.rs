@@ -25,7 +25,7 @@ const MESH_EXTENSIONS: &[&str] = &["obj", "ply", "stl", "off", "gltf", "glb"];
 fn shared_meshes() -> Option<PathBuf> {
     let dir = std::env::var_os("CURVLOD_SHARED")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"))
         .join("meshes");
     if dir.is_dir() {
         return Some(dir);

@@ -182,7 +182,8 @@ const BOUNDS: [Bound; 3] = [
 ];
 
 fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    // The repository root: this crate is crates/cli.
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// True when the peers' venv is usable, after creating it if needed; false (with a message)

@@ -2,7 +2,7 @@
 //! `peers/decimate_bench.py` puts next to the peers'.
 //!
 //! ```text
-//! cargo run --release -p curvlod-decimate --example simplify_file -- IN RATIO [OUT.ply] [--repeat K] [--no-attributes] [--engine passes|greedy]
+//! cargo run --release -p curvlod-harness --bin simplify_file -- IN RATIO [OUT.ply] [--repeat K] [--no-attributes] [--engine passes|greedy]
 //! ```
 //! "seconds" is the median over K runs of the `simplify` call alone (no reading or writing).
 //! `--no-attributes` simplifies the geometry only (normals, UVs and seams dropped), as the peers
@@ -40,19 +40,17 @@ fn main() {
     };
     let repeat: usize = flag("--repeat").map_or(1, |k| k.parse().expect("K is a count"));
     let mesh = curvlod_io::read(input).expect("readable mesh").mesh;
-    let options = SimplifyOptions {
-        target: Target::Ratio(ratio),
-        attributes: !args.iter().any(|a| a == "--no-attributes"),
-        engine: match flag("--engine").as_deref() {
+    let options = SimplifyOptions::default()
+        .with_target(Target::Ratio(ratio))
+        .with_attributes(!args.iter().any(|a| a == "--no-attributes"))
+        .with_engine(match flag("--engine").as_deref() {
             None | Some("greedy") => Engine::Greedy,
             Some("passes") => Engine::Passes,
             Some(other) => {
                 eprintln!("unknown engine {other}: greedy or passes");
                 std::process::exit(2);
             }
-        },
-        ..SimplifyOptions::default()
-    };
+        });
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..repeat.max(1) {

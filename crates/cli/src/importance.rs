@@ -1,8 +1,9 @@
-//! Curvature as the decimator's per-vertex importance: the options every decimating command
-//! shares, and the one place that turns them into weights.
+//! Curvature as the decimator's guidance: the options every decimating command shares, turned
+//! into `curvlod_curvature::importance`'s options.
 
 use anyhow::Context as _;
-use curvlod_curvature::{control_sphere, Combine, ControlSphereOptions};
+use curvlod_curvature::ImportanceOptions;
+use curvlod_decimate::Guidance;
 use curvlod_mesh::Mesh;
 
 /// How curvature guides decimation.
@@ -27,32 +28,39 @@ pub struct CurvatureArgs {
 }
 
 impl CurvatureArgs {
-    /// The importance per position of `mesh`, or nothing when λ = 0 (plain QEM needs none).
+    /// The decimator's guidance for `mesh`, or nothing when λ = 0 (plain QEM needs none).
     /// When the voxel budget coarsened the lattice, says so on stderr.
-    pub fn importance(&self, mesh: &Mesh) -> anyhow::Result<Vec<f32>> {
-        let (importance, warning) = self.importance_with_warning(mesh)?;
+    pub fn guidance(&self, mesh: &Mesh) -> anyhow::Result<Option<Guidance>> {
+        let (guidance, warning) = self.guidance_with_warning(mesh)?;
         if let Some(w) = warning {
             eprintln!("warning: curvature: {w}");
         }
-        Ok(importance)
+        Ok(guidance)
     }
 
-    /// [`CurvatureArgs::importance`], returning the voxel budget's warning instead of
-    /// printing it.
-    pub fn importance_with_warning(
+    /// [`CurvatureArgs::guidance`], returning the voxel budget's warning instead of printing
+    /// it.
+    pub fn guidance_with_warning(
         &self,
         mesh: &Mesh,
-    ) -> anyhow::Result<(Vec<f32>, Option<String>)> {
+    ) -> anyhow::Result<(Option<Guidance>, Option<String>)> {
         if self.curvature_weight <= 0.0 {
-            return Ok((Vec::new(), None));
+            return Ok((None, None));
         }
-        let options = ControlSphereOptions {
-            absolute: self.absolute,
-            max_voxels: self.max_voxels,
-            ..ControlSphereOptions::default()
-        };
-        let field =
-            control_sphere(mesh, &self.radius, &options).context("cannot compute the curvature")?;
-        Ok((field.importance(Combine::Max), field.warning()))
+        let (importance, warning) = curvlod_curvature::importance(mesh, &self.options())
+            .context("cannot compute the curvature")?;
+        Ok((
+            Some(Guidance::new(self.curvature_weight, importance)),
+            warning,
+        ))
+    }
+
+    /// The library's importance options these arguments ask for.
+    pub fn options(&self) -> ImportanceOptions {
+        let mut o = ImportanceOptions::default();
+        o.radii = self.radius.clone();
+        o.absolute = self.absolute;
+        o.max_voxels = self.max_voxels;
+        o
     }
 }

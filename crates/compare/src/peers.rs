@@ -6,10 +6,9 @@ use std::process::Command;
 
 use anyhow::{bail, Context as _};
 use curvlod_mesh::Mesh;
-use indicatif::ProgressBar;
 use serde::Deserialize;
 
-use super::{Args, Simplification};
+use crate::Simplification;
 
 /// The exit code with which peers.py and setup.sh say that Python or a package is missing.
 const MISSING: i32 = 3;
@@ -19,8 +18,35 @@ const MISSING: i32 = 3;
 pub const METHODS: &str = "fast-simplification,fast-simplification-border,pymeshlab-default,\
                        pymeshlab-quality,pymeshlab-curvature";
 
+/// How to run the peers.
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub struct PeersOptions {
+    /// peers.py. Default: peers/peers.py in the source tree this crate was built from.
+    pub script: PathBuf,
+    /// The Python that runs it. Default `None`: .venv-peers/bin/python beside the script's
+    /// folder, created with the script's setup.sh when missing.
+    pub python: Option<PathBuf>,
+    /// The peers to run (peers.py's names). Default [`METHODS`].
+    pub methods: Vec<String>,
+    /// Where the peers' working folder (input and outputs, removed afterwards) is made.
+    /// Default the system's temporary folder.
+    pub work_dir: PathBuf,
+}
+
+impl Default for PeersOptions {
+    fn default() -> Self {
+        PeersOptions {
+            script: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../peers/peers.py"),
+            python: None,
+            methods: METHODS.split(',').map(str::to_string).collect(),
+            work_dir: std::env::temp_dir(),
+        }
+    }
+}
+
 /// What a peers run produced.
-pub struct PeersRun {
+pub(crate) struct PeersRun {
     /// One result per method and level.
     pub results: Vec<Simplification>,
     /// `versions` and per-method `settings`, for the report.
@@ -42,22 +68,14 @@ struct PeerResult {
     output: String,
 }
 
-/// Where peers.py is: `--peers-script` (or `CURVLOD_PEERS_SCRIPT`), else the copy in the
-/// source tree this binary was built from.
-pub fn script(args: &Args) -> PathBuf {
-    args.peers_script
-        .clone()
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("peers/peers.py"))
-}
-
 /// Runs every peer at each level's triangle count (`levels` holds `(ratio, triangles)`).
-pub fn run(
-    args: &Args,
+pub(crate) fn run(
+    options: &PeersOptions,
     mesh: &Mesh,
     levels: &[(f32, usize)],
-    progress: &ProgressBar,
+    say: &dyn Fn(&str),
 ) -> anyhow::Result<PeersRun> {
-    let script = script(args);
+    let script = options.script.clone();
     if !script.is_file() {
         bail!(
             "--peers: the peers script {} does not exist; point --peers-script (or \
@@ -65,9 +83,13 @@ pub fn run(
             script.display()
         );
     }
-    let python = python(args, &script, progress)?;
-    let work = tempfile::tempdir_in(&args.out)
-        .with_context(|| format!("cannot create a working folder in {}", args.out.display()))?;
+    let python = python(options, &script, say)?;
+    let work = tempfile::tempdir_in(&options.work_dir).with_context(|| {
+        format!(
+            "cannot create a working folder in {}",
+            options.work_dir.display()
+        )
+    })?;
     let input = work.path().join("input.ply");
     curvlod_io::write_ply(&input, mesh)?;
     let mut counts: Vec<usize> = levels.iter().map(|&(_, n)| n).collect();
@@ -80,7 +102,7 @@ pub fn run(
         .arg("--triangles")
         .arg(counts.join(","))
         .arg("--methods")
-        .arg(args.peer_methods.join(","))
+        .arg(options.methods.join(","))
         .arg("--out")
         .arg(work.path())
         .arg("--quiet")
@@ -140,8 +162,8 @@ pub fn run(
 
 /// The Python to run the peers with: `--peers-python` (or `CURVLOD_PEERS_PYTHON`), else the
 /// venv beside the script's folder, created with setup.sh on first use.
-fn python(args: &Args, script: &Path, progress: &ProgressBar) -> anyhow::Result<PathBuf> {
-    if let Some(p) = &args.peers_python {
+fn python(options: &PeersOptions, script: &Path, say: &dyn Fn(&str)) -> anyhow::Result<PathBuf> {
+    if let Some(p) = &options.python {
         return Ok(p.clone());
     }
     let peers_dir = script.parent().unwrap_or(Path::new("."));
@@ -151,7 +173,7 @@ fn python(args: &Args, script: &Path, progress: &ProgressBar) -> anyhow::Result<
         return Ok(python);
     }
     let setup = peers_dir.join("setup.sh");
-    progress.println(format!(
+    say(&format!(
         "--peers: {} is missing; installing the pinned peers with {} (pymeshlab is about \
          106 MB, once)",
         python.display(),

@@ -2,7 +2,7 @@
 //! prints a hash of every output bit, so that a faster build can be checked to compute the
 //! same thing.
 //!
-//! Run: `cargo run --release -p curvlod-curvature --example time_curvature -- MESH... [--repeat N]
+//! Run: `cargo run --release -p curvlod-harness --bin time_curvature -- MESH... [--repeat N]
 //! [--radius R,R,...]`. `lattice:N` is the lattice of internal faces of an N³ grid of cubes
 //! (6 N² (N + 1) triangles), generated.
 
@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use curvlod_curvature::{control_sphere, ControlSphereOptions, CurvatureField};
 
-#[path = "../tests/common/heavy.rs"]
+#[path = "../../../../crates/curvature/tests/common/heavy.rs"]
 mod heavy;
 
 /// FNV-1a over every per-vertex output of every scale.

@@ -1,4 +1,6 @@
-//! An in-memory glTF scene: what the glTF reader keeps and what the GLB writer writes.
+//! An in-memory glTF scene: what the glTF reader of `curvlod-io` keeps, what the LOD bundle
+//! of `curvlod-lod` extends, and what the GLB writer writes. It is its own crate so that the
+//! LOD crate can build scenes without linking io's readers.
 //!
 //! Geometry lives in [`Mesh`]es (one per primitive, local space, wedges = the glTF vertices);
 //! everything else that a writer must carry over untouched (materials, samplers, extensions,
@@ -9,8 +11,6 @@
 use curvlod_mesh::{Mesh, MeshBuilder, MeshError, Vec3};
 use glam::{Mat3, Mat4, Quat};
 use serde_json::Value;
-
-use crate::error::ErrorKind;
 
 /// The material index of triangles that have none (a glTF primitive without `material`, an
 /// OBJ face before any `usemtl`).
@@ -231,7 +231,7 @@ impl Scene {
 
     /// Every instance of every mesh, placed in world space and merged into one mesh for
     /// analysis; the per-triangle material is the glTF material index (or [`NO_MATERIAL`]).
-    pub fn flatten(&self) -> Result<Mesh, ErrorKind> {
+    pub fn flatten(&self) -> Result<Mesh, MeshError> {
         let parts: Vec<(&Primitive, Mat4)> = self
             .instances()
             .into_iter()
@@ -242,7 +242,7 @@ impl Scene {
 
     /// Every mesh once, in its own local space, merged: the per-mesh view (instancing
     /// ignored) that the test manifest counts.
-    pub fn merged_meshes(&self) -> Result<Mesh, ErrorKind> {
+    pub fn merged_meshes(&self) -> Result<Mesh, MeshError> {
         let parts: Vec<(&Primitive, Mat4)> = self
             .meshes
             .iter()
@@ -293,7 +293,7 @@ fn submesh(mesh: &Mesh, keep: impl Fn(usize) -> bool) -> Result<Mesh, MeshError>
 
 /// Merges primitives (each under a transform) into one mesh, filling attributes a primitive
 /// lacks (zero normals and UVs, white colours) so that every wedge has every attribute.
-fn merge(parts: &[(&Primitive, Mat4)]) -> Result<Mesh, ErrorKind> {
+fn merge(parts: &[(&Primitive, Mat4)]) -> Result<Mesh, MeshError> {
     let uv_sets = parts
         .iter()
         .map(|(p, _)| p.mesh.attributes().uvs.len())
@@ -352,5 +352,5 @@ fn merge(parts: &[(&Primitive, Mat4)]) -> Result<Mesh, ErrorKind> {
     if has_colours {
         b.set_colors(colours);
     }
-    b.build().map_err(ErrorKind::Mesh)
+    b.build()
 }

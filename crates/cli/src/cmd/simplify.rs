@@ -7,8 +7,7 @@ use std::time::Instant;
 use anyhow::bail;
 use clap::ArgGroup;
 use curvlod_decimate::{simplify_with_progress, SimplifyOptions, SimplifyReport, Target};
-use curvlod_io::{Model, Scene};
-use curvlod_mesh::Mesh;
+use curvlod_io::GlbOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -83,26 +82,23 @@ struct Report {
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     input::check_not_input(&args.input, &args.output)?;
-    let format = OutputFormat::of(&args.output)?;
+    check_output(&args.output)?;
     let model = input::load_surface(&args.input)?;
     let mesh = &model.mesh;
     let started = Instant::now();
-    let importance = args.curvature.importance(mesh)?;
+    let guidance = args.curvature.guidance(mesh)?;
     let curvature_seconds = started.elapsed().as_secs_f64();
-    let options = SimplifyOptions {
-        target: match (args.ratio, args.triangles) {
-            (Some(r), _) => Target::Ratio(r),
-            (None, Some(n)) => Target::Triangles(n),
-            (None, None) => Target::Triangles(0),
-        },
-        max_error: args.max_error,
-        lock_border: args.lock_border,
-        attributes: !args.no_attributes,
-        curvature_weight: args.curvature.curvature_weight,
-        importance,
-        engine: args.engine.into(),
-        ..SimplifyOptions::default()
+    let mut options = SimplifyOptions::default();
+    options.target = match (args.ratio, args.triangles) {
+        (Some(r), _) => Target::Ratio(r),
+        (None, Some(n)) => Target::Triangles(n),
+        (None, None) => Target::Triangles(0),
     };
+    options.max_error = args.max_error;
+    options.lock_border = args.lock_border;
+    options.attributes = !args.no_attributes;
+    options.guidance = guidance;
+    options.engine = args.engine.into();
     let bar =
         (!ctx.quiet && !args.json && mesh.triangle_count() >= PROGRESS_MIN_TRIANGLES).then(|| {
             let bar = ProgressBar::new(0);
@@ -113,17 +109,23 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
             bar
         });
     let started = Instant::now();
-    let result = simplify_with_progress(mesh, &options, &mut |p| {
+    let result = simplify_with_progress(mesh, &options, &|p| {
         if let Some(bar) = &bar {
-            bar.set_length(p.input_triangles.saturating_sub(p.target_triangles) as u64);
-            bar.set_position(p.input_triangles.saturating_sub(p.triangles) as u64);
+            bar.set_length(p.total);
+            bar.set_position(p.done);
         }
     })?;
     let simplify_seconds = started.elapsed().as_secs_f64();
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    format.write(&args.output, &result.mesh, &model)?;
+    // With the input's materials for OBJ and glTF, and for glTF its textures, samplers and
+    // images too.
+    let written = curvlod_io::Model {
+        mesh: result.mesh,
+        ..model
+    };
+    curvlod_io::write(&args.output, &written, &GlbOptions { optimize: true })?;
     let report = report(&args, &result.report, curvature_seconds, simplify_seconds);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -165,52 +167,18 @@ fn report(
     }
 }
 
-/// The output formats there are writers for.
-enum OutputFormat {
-    Ply,
-    Obj,
-    Glb,
-}
-
-impl OutputFormat {
-    fn of(path: &Path) -> anyhow::Result<OutputFormat> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .unwrap_or_default();
-        Ok(match ext.as_str() {
-            "ply" => OutputFormat::Ply,
-            "obj" => OutputFormat::Obj,
-            "glb" => OutputFormat::Glb,
-            _ => bail!(
-                "cannot write {}: the output must end in .ply, .obj or .glb",
-                path.display()
-            ),
-        })
+/// Refuses an output no writer takes, before any work is done.
+fn check_output(path: &Path) -> anyhow::Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if !curvlod_io::WRITE_EXTENSIONS.contains(&ext.as_str()) {
+        bail!(
+            "cannot write {}: the output must end in .ply, .obj or .glb",
+            path.display()
+        );
     }
-
-    /// Writes `mesh` (the simplified `model.mesh`) atomically, with the input's materials for
-    /// OBJ and glTF, and for glTF its textures, samplers and images too.
-    fn write(&self, path: &Path, mesh: &Mesh, model: &Model) -> anyhow::Result<()> {
-        match self {
-            OutputFormat::Ply => curvlod_io::write_ply(path, mesh)?,
-            OutputFormat::Obj => curvlod_io::write_obj(path, mesh, &model.materials)?,
-            OutputFormat::Glb => {
-                let source = model.scene.clone().unwrap_or_default();
-                let mut scene = Scene::from_mesh(mesh, source.materials)?;
-                scene.textures = source.textures;
-                scene.samplers = source.samplers;
-                scene.images = source.images;
-                scene.extensions_used = source.extensions_used;
-                scene.extensions_required = source.extensions_required;
-                curvlod_io::write_glb_with(
-                    path,
-                    &scene,
-                    &curvlod_io::GlbOptions { optimize: true },
-                )?;
-            }
-        }
-        Ok(())
-    }
+    Ok(())
 }

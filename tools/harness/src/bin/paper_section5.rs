@@ -1,11 +1,12 @@
-//! The paper's section 5 experiment on a sphere, beside Table 5.1.
+//! Section 5 of "Analysis of surface curvature for polygonal models": its sphere experiment, beside
+//! its Table 5.1.
 //!
 //! A sphere of radius 0.5 (bounded by the unit cube, as in the paper), w1 = 0, w2 = 1, mean
 //! and standard deviation of GF over the vertices at R = 0.1, 0.01 and 0.001. The two small
 //! radii need exact mode: voxels with h ≤ R/10 would need depth 14 and 17. Voxel mode at the
 //! same R = 0.1 and the prediction 1 − R/(8r) are printed too.
 //!
-//! Run: `cargo run --release -p curvlod-curvature --example paper_section5`
+//! Run: `cargo run --release -p curvlod-harness --bin paper_section5`
 
 use curvlod_curvature::{control_sphere, ControlSphereOptions};
 use curvlod_mesh::shapes;
@@ -22,10 +23,7 @@ fn main() {
     let exact = control_sphere(
         &sphere,
         &radii,
-        &ControlSphereOptions {
-            exact: true,
-            ..Default::default()
-        },
+        &ControlSphereOptions::default().with_exact(true),
     )
     .expect("the sphere is a valid mesh");
     let voxels = control_sphere(&sphere, &[0.1], &ControlSphereOptions::default())

@@ -3,11 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
+use curvlod_batch::LodJob;
 use curvlod_curvature::{control_sphere, ControlSphereOptions};
-use curvlod_lod::LodOptions;
-use curvlod_metrics::MetricsOptions;
 
-use crate::importance::CurvatureArgs;
 use crate::input;
 
 /// The λ of the demo's curvature-guided chain.
@@ -56,30 +54,18 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     curvlod_io::write_ply(&curvature_path, &mesh)?;
     say(format!("wrote {}", curvature_path.display()));
 
-    let (scene, _) = curvlod_io::scene_of(&model, dir)?;
     for (name, weight) in [("plain", 0.0), ("guided", DEMO_CURVATURE_WEIGHT)] {
-        let curvature = CurvatureArgs {
+        // `curvlod lod`'s defaults (five levels, 50 000 samples, radii 0.02, 0.05, 0.1).
+        let job = LodJob {
             curvature_weight: weight,
-            radius: vec![0.02, 0.05, 0.1],
-            absolute: false,
-            max_voxels: None,
+            ..LodJob::default()
         };
-        let options = LodOptions {
-            simplify: curvlod_decimate::SimplifyOptions {
-                curvature_weight: weight,
-                ..Default::default()
-            },
-            metrics: MetricsOptions {
-                samples: 50_000,
-                edge_samples: 50_000,
-                ..MetricsOptions::default()
-            },
-            ..LodOptions::default()
-        };
-        let made = super::lod::build(ctx.quiet, &scene, &options, &curvature)?;
         let path = dir.join(format!("blob-{name}.glb"));
-        curvlod_io::write_glb(&path, &made.scene)?;
-        let levels: Vec<String> = made.reports[0]
+        let bar = super::lod::progress_bar(ctx.quiet);
+        let made =
+            curvlod_batch::lod_model(&model, source, &path, &job, &|p| super::lod::show(&bar, p))?;
+        bar.finish_and_clear();
+        let levels: Vec<String> = made.meshes[0]
             .levels
             .iter()
             .map(|l| format!("{} ({:.2e})", l.triangles, l.hausdorff))

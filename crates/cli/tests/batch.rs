@@ -278,7 +278,7 @@ fn inputs_that_name_nothing_are_errors() {
 fn a_batch_of_real_assets_accounts_for_every_file() {
     let shared = std::env::var_os("CURVLOD_SHARED")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"));
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
     let models = shared.join("meshes/trimesh/models");
     if !models.is_dir() {
         eprintln!("skipped: {} is absent", models.display());

@@ -6,7 +6,7 @@ use anyhow::{bail, Context as _};
 use curvlod_curvature::{
     control_sphere_with_progress, ControlSphereOptions, CurvatureField, PointPlacement,
 };
-use curvlod_mesh::{Mesh, Vec4};
+use curvlod_mesh::Mesh;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -109,19 +109,17 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     }
     let model = input::load_surface(&args.input)?;
     let mesh = &model.mesh;
-    let options = ControlSphereOptions {
-        w1: args.w1,
-        w2: args.w2,
-        points: match args.points {
+    let options = ControlSphereOptions::default()
+        .with_w1(args.w1)
+        .with_w2(args.w2)
+        .with_points(match args.points {
             Points::Surface => PointPlacement::Surface,
             Points::Centers => PointPlacement::Centers,
-        },
-        depth: args.depth,
-        exact: args.exact,
-        absolute: args.absolute,
-        max_voxels: args.max_voxels,
-        ..ControlSphereOptions::default()
-    };
+        })
+        .with_depth(args.depth)
+        .with_exact(args.exact)
+        .with_absolute(args.absolute)
+        .with_max_voxels(args.max_voxels);
     let bar = if ctx.quiet {
         ProgressBar::hidden()
     } else {
@@ -133,10 +131,9 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         bar
     };
     let start = std::time::Instant::now();
-    let field = control_sphere_with_progress(mesh, &args.radius, &options, &|done, _| {
-        bar.set_position(done as u64)
-    })
-    .context("cannot compute the curvature")?;
+    let field =
+        control_sphere_with_progress(mesh, &args.radius, &options, &|p| bar.set_position(p.done))
+            .context("cannot compute the curvature")?;
     let seconds = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     if let Some(out) = &args.output {
@@ -245,7 +242,7 @@ fn write(path: &Path, mesh: &Mesh, field: &CurvatureField) -> anyhow::Result<()>
             })?;
         }
         Output::Glb => {
-            let colors = vertex_colors(field);
+            let colors = curvlod_curvature::vertex_colors(field);
             let mut parts = mesh.clone().into_parts();
             parts.attributes.colors = Some(
                 mesh.wedge_positions()
@@ -259,40 +256,6 @@ fn write(path: &Path, mesh: &Mesh, field: &CurvatureField) -> anyhow::Result<()>
         }
     }
     Ok(())
-}
-
-/// The paper's section 4 colouring: one hue per scale, intensity by curvature (each scale
-/// divided by its largest value), the scales added.
-fn vertex_colors(field: &CurvatureField) -> Vec<Vec4> {
-    const HUES: [[f32; 3]; 6] = [
-        [1.0, 0.2, 0.1],
-        [0.1, 0.9, 0.2],
-        [0.2, 0.3, 1.0],
-        [1.0, 0.8, 0.0],
-        [0.9, 0.1, 0.9],
-        [0.0, 0.9, 0.9],
-    ];
-    let n = field.scales.first().map_or(0, |s| s.curvature.len());
-    let mut out = vec![Vec4::new(0.0, 0.0, 0.0, 1.0); n];
-    for (i, s) in field.scales.iter().enumerate() {
-        let hue = HUES[i % HUES.len()];
-        let max = s
-            .curvature
-            .iter()
-            .filter(|c| !c.is_nan())
-            .fold(0.0f32, |m, &c| m.max(c));
-        for (o, &c) in out.iter_mut().zip(&s.curvature) {
-            let t = if c.is_nan() || max <= 0.0 {
-                0.0
-            } else {
-                c / max
-            };
-            for k in 0..3 {
-                o[k] = (o[k] + hue[k] * t).min(1.0);
-            }
-        }
-    }
-    out
 }
 
 fn plot(path: &Path, field: &CurvatureField) -> anyhow::Result<()> {
