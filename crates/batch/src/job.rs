@@ -108,10 +108,7 @@ pub fn guidance(
 
 /// The engine's name, as the CLI's `--engine` spells it.
 pub fn engine_name(engine: Engine) -> &'static str {
-    match engine {
-        Engine::Passes => "passes",
-        Engine::Greedy => "greedy",
-    }
+    engine.name()
 }
 
 /// `Engine` as `"passes"` / `"greedy"` in JSON.

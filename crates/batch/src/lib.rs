@@ -10,6 +10,8 @@
 //!
 //! What this crate is not for: the algorithms (they live in the curvature, decimate, metrics
 //! and lod crates), argument parsing or progress bars (the CLI's).
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod batch;
 mod file;

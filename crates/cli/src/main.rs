@@ -1,5 +1,6 @@
 //! The `curvlod` command line: argument parsing, progress and output around the library crates.
 //! Each subcommand lives in `src/cmd/<name>.rs` and only glues crates together.
+#![warn(missing_docs)]
 
 use std::process::ExitCode;
 

@@ -319,7 +319,7 @@ pub fn run_saying(
         None
     };
 
-    let metrics = options.metrics.clone();
+    let metrics = options.metrics;
     let reference = (options.screen_resolution > 0)
         .then(|| {
             let o = ScreenOptions::default().with_resolution(options.screen_resolution);
@@ -426,10 +426,7 @@ impl Comparison {
 }
 
 fn engine_name<S: serde::Serializer>(engine: &Engine, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(match engine {
-        Engine::Passes => "passes",
-        Engine::Greedy => "greedy",
-    })
+    s.serialize_str(engine.name())
 }
 
 fn check(options: &CompareOptions) -> anyhow::Result<()> {

@@ -19,7 +19,7 @@
 use glam::DVec3;
 
 use crate::fit::{fit_plane, Moments, PlaneFit};
-use crate::grid::Sample;
+use crate::measure::Sample;
 
 /// Triangles per BVH leaf: small enough that a ball query tests few extra triangles.
 const LEAF_SIZE: usize = 4;
@@ -101,12 +101,7 @@ impl ExactSurface {
             }
         });
         let Some(plane) = fit_plane(&m, fit, v) else {
-            return Sample {
-                count,
-                plane: None,
-                error: f64::NAN,
-                count_ratio: f64::NAN,
-            };
+            return Sample::undefined(count);
         };
         let mut abs_sum = 0.0;
         let mut above = Vec::with_capacity(4);
@@ -122,14 +117,7 @@ impl ExactSurface {
                 }
             }
         });
-        let opt_plane = std::f64::consts::PI * r * r * plane.normal.abs().element_sum();
-        let ratio = m.n / opt_plane;
-        Sample {
-            count,
-            plane: Some(plane),
-            error: abs_sum / (m.n * r),
-            count_ratio: ratio.min(1.0 / ratio),
-        }
+        Sample::measured(count, plane, m.n, abs_sum, r, r)
     }
 }
 

@@ -24,7 +24,8 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::fit::{fit_plane, FittedPlane, Moments, PlaneFit};
+use crate::fit::{fit_plane, Moments, PlaneFit};
+pub(crate) use crate::measure::Sample;
 use crate::voxel::Level;
 
 /// Largest row array (rows per axis squared): 4M entries of 4 bytes. Beyond it, rows widen.
@@ -115,19 +116,6 @@ const GROUP_EXTENT: f64 = 0.75;
 
 /// Most vertices in a group.
 const GROUP_MAX: usize = 256;
-
-/// The measure at one vertex before weighting.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Sample {
-    /// Points in the ball.
-    pub count: u32,
-    /// The plane (relative to the vertex, lattice steps), `None` when undefined.
-    pub plane: Option<FittedPlane>,
-    /// Σ|d| / (N·R), the paper's normalized error.
-    pub error: f64,
-    /// N / OptPlane.
-    pub count_ratio: f64,
-}
 
 fn log2_ceil(x: f64) -> i32 {
     x.log2().ceil() as i32
@@ -483,12 +471,7 @@ impl BallGrid {
             None
         };
         let Some(p) = plane else {
-            return Sample {
-                count,
-                plane: None,
-                error: f64::NAN,
-                count_ratio: f64::NAN,
-            };
+            return Sample::undefined(count);
         };
         let plane_terms = (p.normal.to_array(), p.offset, self.abs_scale);
         let abs_sum = if AVX2 {
@@ -502,17 +485,8 @@ impl BallGrid {
         } else {
             portable::abs_sum(&points, &s.chords, v, r2, plane_terms)
         } / self.abs_scale;
-        let opt_plane = std::f64::consts::PI
-            * self.radius_cells
-            * self.radius_cells
-            * p.normal.abs().element_sum();
-        let r = n / opt_plane;
-        Sample {
-            count,
-            plane: Some(p),
-            error: abs_sum / (n * self.radius),
-            count_ratio: r.min(1.0 / r),
-        }
+        // Points count cells; the distances are in lattice steps.
+        Sample::measured(count, p, n, abs_sum, self.radius_cells, self.radius)
     }
 }
 

@@ -65,9 +65,9 @@ pub fn importance(
     mesh: &Mesh,
     options: &ImportanceOptions,
 ) -> Result<(Vec<f32>, Option<String>), CurvatureError> {
-    let mut o = ControlSphereOptions::default();
-    o.absolute = options.absolute;
-    o.max_voxels = options.max_voxels;
+    let o = ControlSphereOptions::default()
+        .with_absolute(options.absolute)
+        .with_max_voxels(options.max_voxels);
     let field = control_sphere(mesh, &options.radii, &o)?;
     Ok((field.importance(options.combine), field.warning()))
 }
@@ -117,8 +117,7 @@ mod tests {
         // Constant curvature: every vertex of a fine sphere is about as important as the
         // most important one, and takes about the full hue of each scale.
         let mesh = shapes::icosphere(1.0, 4);
-        let mut o = ImportanceOptions::default();
-        o.radii = vec![0.1];
+        let o = ImportanceOptions::default().with_radii(vec![0.1]);
         let (w, warning) = importance(&mesh, &o).unwrap();
         assert_eq!(w.len(), mesh.vertex_count());
         assert!(warning.is_none());
@@ -133,8 +132,7 @@ mod tests {
     #[test]
     fn a_flat_grid_has_no_importance_and_stays_black() {
         let mesh = shapes::grid(20, 20);
-        let mut o = ImportanceOptions::default();
-        o.radii = vec![0.1];
+        let o = ImportanceOptions::default().with_radii(vec![0.1]);
         let (w, _) = importance(&mesh, &o).unwrap();
         // A plane fits every ball exactly: curvature 0 everywhere, so no importance at all.
         assert!(w.iter().all(|&v| v == 0.0), "{w:?}");

@@ -50,11 +50,13 @@
 //!
 //! What this crate is not for: reading or writing files, colouring, or choosing which edges to
 //! collapse (the decimator takes the plain `&[f32]` weights).
+#![warn(missing_docs)]
 
 mod exact;
 mod fit;
 mod grid;
 mod guide;
+mod measure;
 mod voxel;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -208,6 +210,7 @@ impl Default for ControlSphereOptions {
 
 /// Why the measure cannot be computed.
 #[derive(Debug, Error, PartialEq)]
+#[non_exhaustive]
 pub enum CurvatureError {
     /// No radius was given.
     #[error("no radius given")]

@@ -34,6 +34,8 @@
 //!
 //! What this crate is not for: reading or writing files, computing curvature, measuring
 //! distances between meshes.
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod adjacency;
 mod attributes;
@@ -69,6 +71,7 @@ pub enum Target {
 /// curvature weights and stop conditions, and record their collapses the same way; they differ
 /// in the order in which they take collapses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Engine {
     /// Candidates costed in parallel and taken in passes, cheapest first, each pass skipping the
     /// candidates next to a collapse it already made; every collapse is still exact and checked
@@ -79,6 +82,17 @@ pub enum Engine {
     /// kept vertex's edges re-costed after each one.
     #[default]
     Greedy,
+}
+
+impl Engine {
+    /// The engine's name, as the CLI's `--engine` and every report spell it: `"passes"` or
+    /// `"greedy"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Passes => "passes",
+            Engine::Greedy => "greedy",
+        }
+    }
 }
 
 /// Relative weights of attribute deviations against geometric deviation.
@@ -284,6 +298,7 @@ impl Default for SimplifyOptions {
 
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum StopReason {
     /// The target triangle count was reached exactly.
     TargetReached,
@@ -298,6 +313,7 @@ pub enum StopReason {
 
 /// What a run did.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SimplifyReport {
     /// Triangles in the input (degenerate ones included).
     pub input_triangles: usize,
@@ -327,6 +343,7 @@ pub struct Simplified {
 
 /// What is wrong with the options given to [`simplify`].
 #[derive(Debug, Error, PartialEq)]
+#[non_exhaustive]
 pub enum DecimateError {
     /// A numeric option is out of its range.
     #[error("option {name} = {value} is out of range: {expected}")]

@@ -33,6 +33,7 @@ impl fmt::Display for Location {
 
 /// What is wrong.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum ErrorKind {
     /// The operating system refused to read or write.
     #[error("{0}")]
@@ -43,7 +44,7 @@ pub enum ErrorKind {
     /// The extension names no known format.
     #[error("unknown mesh extension {0:?} (known: obj, ply, stl, off, gltf, glb)")]
     UnknownExtension(String),
-    /// [`crate::write`] has no writer for the extension.
+    /// [`write`](fn@crate::write) has no writer for the extension.
     #[error("cannot write {0:?} files: the output must end in .ply, .obj or .glb")]
     UnsupportedOutput(String),
     /// The content is not the format the extension promises (a PNG named `.ply`).

@@ -81,6 +81,7 @@ impl Binary {
 
 /// How [`glb_bytes_with`] lays out the geometry.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct GlbOptions {
     /// Reorder each primitive for the GPU with meshoptimizer: triangles for the post-transform
     /// vertex cache (`meshopt_optimizeVertexCache`), then vertices in the order the triangles
@@ -88,6 +89,14 @@ pub struct GlbOptions {
     /// has under 65 536 vertices. The same triangles and vertices, deterministically ordered.
     /// Default `false`: the mesh's own order, as [`glb_bytes`] writes it.
     pub optimize: bool,
+}
+
+impl GlbOptions {
+    /// This value with [`GlbOptions::optimize`] set to `optimize`.
+    pub fn with_optimize(mut self, optimize: bool) -> Self {
+        self.optimize = optimize;
+        self
+    }
 }
 
 /// What [`glb_bytes_with`] wrote: the file's size and each scene mesh's share of it.

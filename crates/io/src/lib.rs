@@ -45,6 +45,8 @@
 //!
 //! What this crate is not for: mesh algorithms (those take a [`Mesh`] and never see a file),
 //! or texture decoding (images stay encoded bytes).
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod convert;
 mod error;
@@ -107,7 +109,7 @@ pub fn read_bytes(path: impl AsRef<Path>, bytes: &[u8]) -> Result<Model, Error> 
     Ok(model)
 }
 
-/// The formats [`write`] chooses from by extension.
+/// The formats [`write`](fn@write) chooses from by extension.
 pub const WRITE_EXTENSIONS: [&str; 3] = ["ply", "obj", "glb"];
 
 /// Writes `model.mesh` atomically, in the format `path`'s extension names (mirroring

@@ -12,6 +12,8 @@
 //!
 //! What this crate is not for: writing files (the CLI hands the scene to `curvlod-io`), or
 //! computing curvature (importance comes in as plain per-vertex numbers).
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod bundle;
 mod chain;

@@ -18,7 +18,7 @@ fn quick() -> LodOptions {
 #[test]
 fn a_chain_from_one_run_has_every_level_finest_first() {
     let mesh = shapes::bumpy_blob(4);
-    let chain = LodChain::build(&mesh, &quick(), &mut |_| {}).unwrap();
+    let chain = LodChain::build(&mesh, &quick(), &|_| {}).unwrap();
     let n = mesh.triangle_count();
     let counts: Vec<usize> = chain
         .levels
@@ -59,7 +59,7 @@ fn every_level_equals_a_direct_run_to_its_count() {
     for engine in [Engine::Greedy, Engine::Passes] {
         let mut options = quick();
         options.simplify.engine = engine;
-        let chain = LodChain::build(&mesh, &options, &mut |_| {}).unwrap();
+        let chain = LodChain::build(&mesh, &options, &|_| {}).unwrap();
         for level in &chain.levels[1..] {
             let direct = simplify(
                 &mesh,
@@ -81,7 +81,7 @@ fn every_level_equals_a_direct_run_to_its_count() {
 fn error_bounded_levels_respect_their_bounds() {
     let mesh = shapes::bumpy_blob(3);
     let options = quick().with_levels(Levels::MaxErrors(vec![0.0, 0.0005, 0.002, 0.01]));
-    let chain = LodChain::build(&mesh, &options, &mut |_| {}).unwrap();
+    let chain = LodChain::build(&mesh, &options, &|_| {}).unwrap();
     assert_eq!(chain.levels.len(), 4);
     // Bound 0 keeps the collapses that cost nothing: the blob's flat base loses triangles, the
     // shape does not move.
@@ -118,7 +118,7 @@ fn bad_levels_are_refused() {
     ] {
         let options = quick().with_levels(levels.clone());
         assert!(
-            LodChain::build(&mesh, &options, &mut |_| {}).is_err(),
+            LodChain::build(&mesh, &options, &|_| {}).is_err(),
             "{levels:?}"
         );
     }
@@ -215,8 +215,7 @@ fn a_non_finite_node_transform_is_refused() {
         scale: [1.0; 3],
     };
     let err = bundle::<LodError>(&scene, &quick(), &mut |_, _| Ok(None), &|_| {})
-        .err()
-        .expect("a NaN transform is refused");
+        .expect_err("a NaN transform is refused");
     assert!(matches!(err, LodError::Node { node: 0, .. }), "{err}");
     let dir = tempfile::tempdir().unwrap();
     let written = curvlod_io::write_glb(dir.path().join("nan.glb"), &scene);

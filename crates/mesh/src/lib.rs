@@ -13,6 +13,8 @@
 //!
 //! What this crate is not for: reading or writing files (`curvlod-io`), or any algorithm beyond
 //! the topology and geometry queries every other crate needs.
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod builder;
 mod geometry;

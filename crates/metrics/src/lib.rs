@@ -24,7 +24,7 @@
 //!
 //! What this crate is not for: computing curvature (the fields come in as plain numbers, so
 //! this crate does not depend on `curvlod-curvature`), or reading meshes from files.
-
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod curvature;
@@ -47,6 +47,7 @@ pub use sampling::{sample_surface, Sample, SampleKind};
 
 /// What can go wrong when measuring.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum MetricsError {
     /// A mesh has no triangle with area, so it has no surface to sample or to project onto.
     #[error("{mesh} has no triangle with area")]

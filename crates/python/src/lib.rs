@@ -5,6 +5,7 @@
 //! Every function that computes releases the GIL (`Python::detach`) while it does: two Python
 //! threads simplify two meshes at once. Errors become `OSError` when the operating system
 //! refused (a missing file, no permission) and `ValueError` otherwise, with the CLI's messages.
+#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 

@@ -7,6 +7,8 @@
 //! extras) stays as JSON values, with texture and image references as indices into
 //! [`Scene::textures`] and [`Scene::images`]. The LOD crate adds `MSFT_lod` nodes by pushing
 //! [`Node`]s with `extensions` and naming the extension in [`Scene::extensions_used`].
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 use curvlod_mesh::{Mesh, MeshBuilder, MeshError, Vec3};
 use glam::{Mat3, Mat4, Quat};

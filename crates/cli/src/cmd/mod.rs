@@ -28,9 +28,9 @@ pub enum EngineArg {
 impl EngineArg {
     /// The library's default engine.
     pub fn default_engine() -> EngineArg {
-        match curvlod_decimate::Engine::default() {
-            curvlod_decimate::Engine::Passes => EngineArg::Passes,
-            curvlod_decimate::Engine::Greedy => EngineArg::Greedy,
+        match curvlod_decimate::Engine::default().name() {
+            "passes" => EngineArg::Passes,
+            _ => EngineArg::Greedy,
         }
     }
 }

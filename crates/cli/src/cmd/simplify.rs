@@ -125,7 +125,11 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         mesh: result.mesh,
         ..model
     };
-    curvlod_io::write(&args.output, &written, &GlbOptions { optimize: true })?;
+    curvlod_io::write(
+        &args.output,
+        &written,
+        &GlbOptions::default().with_optimize(true),
+    )?;
     let report = report(&args, &result.report, curvature_seconds, simplify_seconds);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

@@ -6,6 +6,7 @@
 //! ```text
 //! cargo run --release -p curvlod-harness --bin engines -- MESH... [--ratios 0.1,0.02] [--repeat 3] [--no-attributes]
 //! ```
+#![forbid(unsafe_code)]
 
 use std::time::Instant;
 
