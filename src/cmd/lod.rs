@@ -71,6 +71,10 @@ pub struct LodFlags {
     /// cheapest-first order).
     #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
     pub engine: super::EngineArg,
+    /// How seams constrain the collapses: `auto` keeps them for every level it can and lets
+    /// the coarser levels cross them (the report's `permissive_from` says where).
+    #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
+    pub seams: super::SeamsArg,
     /// Also write each level as its own GLB, OUT_LOD<k>.glb.
     #[arg(long)]
     pub split: bool,
@@ -93,6 +97,7 @@ impl LodFlags {
             max_errors: self.max_errors.clone(),
             curvature_weight: self.curvature.curvature_weight,
             engine: self.engine.into(),
+            seams: self.seams.into(),
             radius: self.curvature.radius.clone(),
             absolute: self.curvature.absolute,
             split: self.split,

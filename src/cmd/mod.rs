@@ -43,3 +43,25 @@ impl From<EngineArg> for curvlod_decimate::Engine {
         }
     }
 }
+
+/// `--seams`: how UV seams and material borders constrain the collapses.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SeamsArg {
+    /// Seams stay seams; a mesh cut into many charts may stop short of its target.
+    Strict,
+    /// Collapses may cross seams where the attributes barely jump; UV charts do not fold.
+    Permissive,
+    /// Strict while it can reach the target, permissive beyond (the report says where).
+    Auto,
+}
+
+impl From<SeamsArg> for curvlod_decimate::Seams {
+    fn from(s: SeamsArg) -> Self {
+        match s {
+            SeamsArg::Strict => curvlod_decimate::Seams::Strict,
+            SeamsArg::Permissive => curvlod_decimate::Seams::Permissive,
+            SeamsArg::Auto => curvlod_decimate::Seams::Auto,
+        }
+    }
+}

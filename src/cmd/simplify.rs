@@ -59,6 +59,11 @@ pub struct Args {
     /// cheapest-first order).
     #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
     pub engine: super::EngineArg,
+    /// How seams constrain the collapses: `strict` keeps UV seams and material borders,
+    /// `permissive` lets collapses cross them where the attributes barely jump, `auto` is
+    /// strict until that runs out short of the target.
+    #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
+    pub seams: super::SeamsArg,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -75,7 +80,14 @@ struct Report {
     collapses: usize,
     max_error: f64,
     stop: String,
+    /// When the target was missed: every edge left, by what forbids its collapse.
+    blocked: std::collections::BTreeMap<&'static str, usize>,
+    /// Collapses the engine tried and the checks refused, by reason.
+    refused: std::collections::BTreeMap<&'static str, usize>,
     engine: super::EngineArg,
+    seams: super::SeamsArg,
+    /// Where collapses started crossing seams, if they did.
+    permissive_from: Option<usize>,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -101,6 +113,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         curvature_weight: args.curvature.curvature_weight,
         importance,
         engine: args.engine.into(),
+        seams: args.seams.into(),
         ..SimplifyOptions::default()
     };
     let bar =
@@ -139,6 +152,14 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
             report.stop,
             report.simplify_seconds + report.curvature_seconds,
         );
+        if let Some(b) = result.report.blocked.dominant() {
+            println!(
+                "target missed: of the {} edges left, {} are blocked by {} (see --json \"blocked\")",
+                result.report.blocked.total(),
+                result.report.blocked.get(b),
+                b.name()
+            );
+        }
     }
     Ok(())
 }
@@ -158,7 +179,11 @@ fn report(
         collapses: r.collapses,
         max_error: r.max_error,
         stop: format!("{:?}", r.stop),
+        blocked: r.blocked.named().into_iter().collect(),
+        refused: r.refused.named().into_iter().collect(),
         engine: args.engine,
+        seams: args.seams,
+        permissive_from: r.permissive_from,
         curvature_weight: args.curvature.curvature_weight,
         curvature_seconds,
         simplify_seconds,

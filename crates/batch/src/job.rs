@@ -4,7 +4,7 @@
 
 use anyhow::Context as _;
 use curvlod_curvature::{control_sphere, Combine, ControlSphereOptions};
-use curvlod_decimate::Engine;
+use curvlod_decimate::{Engine, Seams};
 use curvlod_lod::{Coverage, Levels, LodOptions};
 use curvlod_mesh::Mesh;
 use curvlod_metrics::MetricsOptions;
@@ -23,6 +23,11 @@ pub struct LodJob {
     /// The collapse engine, written `"passes"` or `"greedy"`.
     #[serde(with = "engine_serde", default)]
     pub engine: Engine,
+    /// How seams constrain the collapses, written `"strict"`, `"permissive"` or `"auto"`.
+    /// Default `auto`: strict for every level strict seams reach, permissive below. A record
+    /// without it was made before there was a choice, with strict seams.
+    #[serde(with = "seams_serde", default)]
+    pub seams: Seams,
     /// Control-sphere radii (fractions of the longest bounding-box side unless `absolute`).
     pub radius: Vec<f64>,
     /// Radii in model units.
@@ -45,6 +50,7 @@ impl Default for LodJob {
             max_errors: None,
             curvature_weight: 0.0,
             engine: Engine::default(),
+            seams: Seams::Auto,
             radius: vec![0.02, 0.05, 0.1],
             absolute: false,
             split: false,
@@ -66,6 +72,7 @@ impl LodJob {
             simplify: curvlod_decimate::SimplifyOptions {
                 curvature_weight: self.curvature_weight,
                 engine: self.engine,
+                seams: self.seams,
                 ..Default::default()
             },
             metrics: MetricsOptions {
@@ -130,6 +137,36 @@ mod engine_serde {
             "greedy" => Ok(Engine::Greedy),
             other => Err(serde::de::Error::custom(format!(
                 "unknown engine {other:?}: expected \"passes\" or \"greedy\""
+            ))),
+        }
+    }
+}
+
+/// The name of a [`Seams`] choice, as the command line and the JSON records spell it.
+pub fn seams_name(seams: Seams) -> &'static str {
+    match seams {
+        Seams::Strict => "strict",
+        Seams::Permissive => "permissive",
+        Seams::Auto => "auto",
+    }
+}
+
+/// `Seams` as `"strict"` / `"permissive"` / `"auto"` in JSON.
+mod seams_serde {
+    use curvlod_decimate::Seams;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(seams: &Seams, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(super::seams_name(*seams))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Seams, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "strict" => Ok(Seams::Strict),
+            "permissive" => Ok(Seams::Permissive),
+            "auto" => Ok(Seams::Auto),
+            other => Err(serde::de::Error::custom(format!(
+                "unknown seams {other:?}: expected \"strict\", \"permissive\" or \"auto\""
             ))),
         }
     }

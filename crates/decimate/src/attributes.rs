@@ -22,6 +22,11 @@ impl Layout {
         }
     }
 
+    /// The first channel of the first UV set, if there is one.
+    pub(crate) fn uv_offset(&self) -> Option<usize> {
+        (self.uv_sets > 0).then_some(3 * self.normals as usize)
+    }
+
     /// Number of channels.
     pub(crate) fn channels(&self) -> usize {
         3 * self.normals as usize + 2 * self.uv_sets + 4 * self.colors as usize

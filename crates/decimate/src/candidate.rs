@@ -7,7 +7,7 @@
 use glam::DVec3;
 
 use crate::adjacency::{slot, DEAD};
-use crate::kinds::{EdgeKind, CAN_COLLAPSE, REQUIRED_EDGE};
+use crate::kinds::{EdgeKind, VertexKind, CAN_COLLAPSE, REQUIRED_EDGE};
 use crate::quadric::reduced_attribute_quadric;
 use crate::queue::cost_bits;
 use crate::state::State;
@@ -50,10 +50,16 @@ pub(crate) struct Plan {
     pub(crate) priority: f64,
     /// Geometric mean squared distance to the merged planes, in diagonals².
     pub(crate) error_sq: f64,
-    /// `(removed wedge, kept wedge)` pairs along the edge.
-    pub(crate) pairs: [[u32; 2]; 2],
+    /// `(removed wedge, kept wedge)` pairs: along the edge, and for a crossing collapse every
+    /// other wedge of the removed vertex too.
+    pub(crate) pairs: [[u32; 2]; MAX_PAIRS],
     pub(crate) npairs: usize,
+    /// Whether wedges merge across a seam (permissive seams): the UV charts are checked.
+    pub(crate) crossing: bool,
 }
+
+/// The most wedges a crossing collapse merges (a removed vertex with more stays).
+pub(crate) const MAX_PAIRS: usize = 8;
 
 /// The queue key of a candidate collapse: its cost's bits, or [`NO_EDGE`] when there is none.
 pub(crate) fn key_of(plan: Option<&Plan>) -> u32 {
@@ -120,9 +126,83 @@ impl State<'_> {
         };
         let geometric = self.quadric[a as usize].sum(&self.quadric[b as usize]);
         let mut full = geometric;
-        let mut pairs = [[0u32; 2]; 2];
+        let mut pairs = [[0u32; 2]; MAX_PAIRS];
         let mut npairs = 0;
-        if let Some(attr) = &self.attr {
+        let mut crossing = false;
+        let multi = |v: u32| self.kind[v as usize] == VertexKind::Crossing;
+        if let Some(attr) = self.attr.as_ref().filter(|_| self.permissive && (multi(remove) || multi(keep))) {
+            for &f in &ef[..count.min(2)] {
+                let s = &self.tris[f as usize];
+                let pair = [
+                    self.corners[f as usize][slot(s, remove)],
+                    self.corners[f as usize][slot(s, keep)],
+                ];
+                if npairs == 0 || pairs[0] != pair {
+                    pairs[npairs] = pair;
+                    npairs += 1;
+                }
+            }
+            let st = attr.stride;
+            let pk = self.pos[keep as usize];
+            // The cost of merging removed wedge `w` into kept wedge `t`, at the kept position.
+            let merge_cost = |w: u32, t: u32, buf: &mut [f64]| {
+                let (qw, qt) = (
+                    &attr.quadrics[w as usize * st..(w as usize + 1) * st],
+                    &attr.quadrics[t as usize * st..(t as usize + 1) * st],
+                );
+                for i in 0..st {
+                    buf[i] = qw[i] + qt[i];
+                }
+                reduced_attribute_quadric(&buf[..st], &attr.weights).eval(pk)
+            };
+            let targets = [pairs[0][1], pairs[npairs - 1][1]];
+            let nearest = |w: u32, buf: &mut [f64]| {
+                if targets[0] == targets[1] || merge_cost(w, targets[0], buf) <= merge_cost(w, targets[1], buf) {
+                    targets[0]
+                } else {
+                    targets[1]
+                }
+            };
+            // A removed wedge on both sides of the edge goes to one kept wedge, the cheaper.
+            if npairs == 2 && pairs[0][0] == pairs[1][0] {
+                pairs[0][1] = nearest(pairs[0][0], buf);
+                npairs = 1;
+                crossing = true;
+            }
+            // The removed vertex's other wedges go to the kept wedge that costs them least.
+            for &f in self.faces(remove) {
+                let t = &self.tris[f as usize];
+                if t.contains(&keep) {
+                    continue;
+                }
+                let w = self.corners[f as usize][slot(t, remove)];
+                if pairs[..npairs].iter().any(|p| p[0] == w) {
+                    continue;
+                }
+                if npairs == MAX_PAIRS {
+                    return None;
+                }
+                pairs[npairs] = [w, nearest(w, buf)];
+                npairs += 1;
+                crossing = true;
+            }
+            // Every kept wedge with everything merged into it.
+            for i in 0..npairs {
+                let t = pairs[i][1];
+                if pairs[..i].iter().any(|p| p[1] == t) {
+                    continue;
+                }
+                let qt = &attr.quadrics[t as usize * st..(t as usize + 1) * st];
+                buf[..st].copy_from_slice(qt);
+                for &[w, _] in pairs[..npairs].iter().filter(|p| p[1] == t) {
+                    let qw = &attr.quadrics[w as usize * st..(w as usize + 1) * st];
+                    for j in 0..st {
+                        buf[j] += qw[j];
+                    }
+                }
+                full.add(&reduced_attribute_quadric(&buf[..st], &attr.weights));
+            }
+        } else if let Some(attr) = &self.attr {
             for &f in &ef[..count.min(2)] {
                 let s = &self.tris[f as usize];
                 let pair = [
@@ -192,6 +272,7 @@ impl State<'_> {
             error_sq,
             pairs,
             npairs,
+            crossing,
         })
     }
 }

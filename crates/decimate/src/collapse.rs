@@ -26,10 +26,11 @@ impl State<'_> {
     }
 
     pub(crate) fn count_refusal(&mut self, refusal: Refusal) {
+        self.refused.add(refusal.blocker());
         match refusal {
             Refusal::Error => self.refusals.error += 1,
             Refusal::Overshoot => self.refusals.overshoot += 1,
-            Refusal::Invalid => self.refusals.invalid += 1,
+            Refusal::Invalid(_) => self.refusals.invalid += 1,
         }
     }
 

@@ -7,7 +7,7 @@ use crate::greedy::Greedy;
 use crate::passes::Passes;
 use crate::state::State;
 use crate::validity::Scratch;
-use crate::{DecimateError, Engine, Progress, Simplified, SimplifyOptions};
+use crate::{DecimateError, Engine, Progress, Seams, Simplified, SimplifyOptions};
 
 /// Simplifies `mesh` with the engine `options.engine` asks for.
 pub(crate) fn run(
@@ -27,10 +27,19 @@ pub(crate) fn run(
         })
     };
     report(st.live);
-    match options.engine {
-        Engine::Greedy => Greedy::new(&st).run(&mut st, &mut s, &mut report),
-        Engine::Passes => Passes::new(&st).run(&mut st, &mut s, &mut report),
+    let mut collapse = |st: &mut State, s: &mut Scratch| match options.engine {
+        Engine::Greedy => Greedy::new(st).run(st, s, &mut report),
+        Engine::Passes => Passes::new(st).run(st, s, &mut report),
+    };
+    collapse(&mut st, &mut s);
+    if options.seams == Seams::Auto && !st.reached() && st.go_permissive(options) {
+        collapse(&mut st, &mut s);
     }
     report(st.live);
-    st.finish()
+    let blocked = if st.reached() {
+        crate::Refusals::default()
+    } else {
+        st.census(&mut s)
+    };
+    st.finish(blocked)
 }

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use crate::candidate::{key_of, run_faces, NO_EDGE};
 use crate::queue::VertexHeap;
-use crate::state::{Refusals, State};
+use crate::state::{State, SweepRefusals};
 use crate::validity::Scratch;
 
 /// After a sweep runs out of candidates short of the target, another sweep re-tries every
@@ -44,7 +44,7 @@ impl Greedy {
                 break;
             }
             self.fill_queue(st);
-            st.refusals = Refusals::default();
+            st.refusals = SweepRefusals::default();
             let before = st.collapses;
             while !st.reached() {
                 if st.one_short_without_border() {

@@ -22,32 +22,41 @@ pub enum VertexKind {
     Complex = 3,
     /// Locked by the caller (a border under `lock_border`, or a listed vertex): never moves.
     Locked = 4,
+    /// Under permissive seams ([`crate::Seams::Permissive`]): one closed fan with several
+    /// wedges (a seam vertex or a seam junction, off any border). Moves along any edge onto
+    /// another crossing, complex or locked vertex, every wedge merging into a wedge of the
+    /// kept vertex, when the attribute quadrics price the distortion low enough.
+    Crossing = 5,
 }
 
 /// `CAN_COLLAPSE[from][to]`: whether a `from` vertex may be merged into a `to` vertex.
 /// Rows: the vertex that disappears. A manifold vertex may go anywhere; a border or seam vertex
 /// only onto a vertex that is on the same kind of curve (or pinned on it); complex and locked
 /// vertices never go.
-pub(crate) const CAN_COLLAPSE: [[bool; 5]; 5] = {
+/// A crossing vertex (permissive seams only) goes onto crossing, complex or locked vertices, so
+/// that the kept vertex stays a multi-wedge vertex.
+pub(crate) const CAN_COLLAPSE: [[bool; 6]; 6] = {
     const T: bool = true;
     const F: bool = false;
     [
-        // to: Manifold Border Seam Complex Locked
-        [T, T, T, T, T], // Manifold
-        [F, T, F, T, T], // Border
-        [F, F, T, T, T], // Seam
-        [F, F, F, F, F], // Complex
-        [F, F, F, F, F], // Locked
+        // to: Manifold Border Seam Complex Locked Crossing
+        [T, T, T, T, T, T], // Manifold
+        [F, T, F, T, T, F], // Border
+        [F, F, T, T, T, F], // Seam
+        [F, F, F, F, F, F], // Complex
+        [F, F, F, F, F, F], // Locked
+        [F, F, F, T, T, T], // Crossing
     ]
 };
 
 /// The kind of edge a moving vertex of each kind must travel along, if any: a border vertex
 /// only along a boundary edge (else it would cut across the hole or pull the outline inwards),
 /// a seam vertex only along a seam edge (else the seam would tear).
-pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 5] = [
+pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 6] = [
     None,
     Some(EdgeKind::Boundary),
     Some(EdgeKind::Seam),
+    None,
     None,
     None,
 ];
@@ -77,7 +86,12 @@ mod tests {
         for pinned in [VertexKind::Locked, VertexKind::Complex] {
             assert!(CAN_COLLAPSE[pinned.index()].iter().all(|&can| !can));
         }
-        for from in [VertexKind::Manifold, VertexKind::Border, VertexKind::Seam] {
+        for from in [
+            VertexKind::Manifold,
+            VertexKind::Border,
+            VertexKind::Seam,
+            VertexKind::Crossing,
+        ] {
             assert!(CAN_COLLAPSE[from.index()][VertexKind::Locked.index()]);
             assert!(CAN_COLLAPSE[from.index()][from.index()]);
         }
@@ -90,5 +104,15 @@ mod tests {
         assert!(!CAN_COLLAPSE[b][s] && !CAN_COLLAPSE[s][b]);
         assert_eq!(REQUIRED_EDGE[b], Some(EdgeKind::Boundary));
         assert_eq!(REQUIRED_EDGE[s], Some(EdgeKind::Seam));
+    }
+
+    #[test]
+    fn crossing_vertices_keep_the_kept_vertex_multi_wedged() {
+        let c = VertexKind::Crossing.index();
+        for to in [VertexKind::Manifold, VertexKind::Border, VertexKind::Seam] {
+            assert!(!CAN_COLLAPSE[c][to.index()]);
+        }
+        assert!(CAN_COLLAPSE[c][c] && CAN_COLLAPSE[VertexKind::Manifold.index()][c]);
+        assert!(!CAN_COLLAPSE[VertexKind::Border.index()][c]);
     }
 }

@@ -81,6 +81,29 @@ pub enum Engine {
     Greedy,
 }
 
+/// How UV seams and material borders constrain the collapses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Seams {
+    /// Seams stay seams: a seam vertex moves only along its seam, a vertex where seams meet
+    /// (or a seam meets a border) stays where it is. Textures stay exactly on their charts,
+    /// but a mesh cut into many charts stops early ([`Blocker::Seam`],
+    /// [`Blocker::SeamJunction`]).
+    #[default]
+    Strict,
+    /// A collapse may cross a seam or a material border: every wedge of the removed vertex
+    /// merges into the kept vertex's wedge that costs it least, and the merged wedge's attribute
+    /// quadric (UV and normal distortion, see [`AttributeWeights`]) enters the collapse cost, so
+    /// that crossings where the attributes barely jump come first. A crossing collapse that
+    /// would turn a triangle over in texture space (fold a UV chart) is refused
+    /// ([`Blocker::UvFold`]). Vertices on a border stay bound by the border rules. After the
+    /// idea of meshoptimizer 1.x's permissive mode (Kapoulkine).
+    Permissive,
+    /// Strict until no strict collapse is left short of the target, then permissive for the
+    /// rest of the run ([`SimplifyReport::permissive_from`] says where): a level that strict
+    /// seams reach is exactly the strict run's.
+    Auto,
+}
+
 /// Relative weights of attribute deviations against geometric deviation.
 ///
 /// Positions are measured in units of the bounding-box diagonal, so a weight `ω` makes an
@@ -153,6 +176,9 @@ pub struct SimplifyOptions {
     pub importance: Vec<f32>,
     /// The collapse engine. Default: [`Engine::default`].
     pub engine: Engine,
+    /// How seams constrain the collapses. Default: [`Seams::Strict`] (LOD chains use
+    /// [`Seams::Auto`]).
+    pub seams: Seams,
 }
 
 impl Default for SimplifyOptions {
@@ -170,6 +196,7 @@ impl Default for SimplifyOptions {
             curvature_weight: 0.0,
             importance: Vec::new(),
             engine: Engine::default(),
+            seams: Seams::default(),
         }
     }
 }
@@ -188,6 +215,130 @@ pub enum StopReason {
     NothingCollapsible,
 }
 
+/// Which rule or check refused a collapse. [`Refusals`] counts them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Blocker {
+    /// Its error exceeds [`SimplifyOptions::max_error`].
+    ErrorBound,
+    /// It would remove more triangles than are left above the target.
+    Overshoot,
+    /// A seam vertex would leave its seam (the kind rules, [`VertexKind::Seam`]).
+    Seam,
+    /// A border vertex would leave its border (the kind rules, [`VertexKind::Border`]).
+    Border,
+    /// Both ends are locked ([`SimplifyOptions::lock_border`],
+    /// [`SimplifyOptions::locked_vertices`]), or the movable end may only land on its own kind.
+    Locked,
+    /// Both ends are pinned where seams meet each other or a border ([`VertexKind::Complex`]
+    /// on a manifold fan).
+    SeamJunction,
+    /// Both ends are pinned by non-manifold topology ([`VertexKind::Complex`]: several fans,
+    /// an edge with more than two triangles, inconsistent orientation), or the edge itself has
+    /// more than two triangles.
+    NonManifold,
+    /// The link condition: the ends share a neighbour that is not an apex of the edge's
+    /// triangles, so the collapse would pinch the surface or change its genus.
+    LinkCondition,
+    /// The edge's triangles are the last of their component.
+    LastTriangles,
+    /// A remaining triangle's normal would turn by more than
+    /// [`SimplifyOptions::max_normal_change_degrees`].
+    Flip,
+    /// A remaining triangle would become a sliver (zero area, or below
+    /// [`SimplifyOptions::min_quality`]).
+    Quality,
+    /// A wedge (attribute corner) of the removed vertex has no partner across the edge, or
+    /// would go to two.
+    WedgePairing,
+    /// A crossing collapse ([`Seams::Permissive`]) would fold a UV chart: a triangle's
+    /// texture-space orientation would flip.
+    UvFold,
+}
+
+impl Blocker {
+    /// Every blocker, in the order of [`Refusals::counts`].
+    pub const ALL: [Blocker; 13] = [
+        Blocker::ErrorBound,
+        Blocker::Overshoot,
+        Blocker::Seam,
+        Blocker::Border,
+        Blocker::Locked,
+        Blocker::SeamJunction,
+        Blocker::NonManifold,
+        Blocker::LinkCondition,
+        Blocker::LastTriangles,
+        Blocker::Flip,
+        Blocker::Quality,
+        Blocker::WedgePairing,
+        Blocker::UvFold,
+    ];
+
+    /// A short snake-case name, as `--json` prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Blocker::ErrorBound => "error_bound",
+            Blocker::Overshoot => "overshoot",
+            Blocker::Seam => "seam",
+            Blocker::Border => "border",
+            Blocker::Locked => "locked",
+            Blocker::SeamJunction => "seam_junction",
+            Blocker::NonManifold => "non_manifold",
+            Blocker::LinkCondition => "link_condition",
+            Blocker::LastTriangles => "last_triangles",
+            Blocker::Flip => "flip",
+            Blocker::Quality => "quality",
+            Blocker::WedgePairing => "wedge_pairing",
+            Blocker::UvFold => "uv_fold",
+        }
+    }
+}
+
+/// How many collapses each [`Blocker`] refused.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Refusals([usize; Blocker::ALL.len()]);
+
+impl Refusals {
+    /// The count of `blocker`.
+    pub fn get(&self, blocker: Blocker) -> usize {
+        self.0[blocker as usize]
+    }
+
+    /// Adds one to `blocker`'s count.
+    pub fn add(&mut self, blocker: Blocker) {
+        self.0[blocker as usize] += 1;
+    }
+
+    /// Every blocker with its count, in the order of [`Blocker::ALL`].
+    pub fn counts(&self) -> impl Iterator<Item = (Blocker, usize)> + '_ {
+        Blocker::ALL.into_iter().map(|b| (b, self.get(b)))
+    }
+
+    /// The blocker with the largest count (the first of them on ties), if any count is
+    /// non-zero.
+    pub fn dominant(&self) -> Option<Blocker> {
+        self.counts()
+            .filter(|c| c.1 > 0)
+            .fold(None, |best: Option<(Blocker, usize)>, c| match best {
+                Some(b) if b.1 >= c.1 => Some(b),
+                _ => Some(c),
+            })
+            .map(|b| b.0)
+    }
+
+    /// The non-zero counts by [`Blocker::name`], in the order of [`Blocker::ALL`].
+    pub fn named(&self) -> Vec<(&'static str, usize)> {
+        self.counts()
+            .filter(|c| c.1 > 0)
+            .map(|(b, n)| (b.name(), n))
+            .collect()
+    }
+
+    /// The sum of all counts.
+    pub fn total(&self) -> usize {
+        self.0.iter().sum()
+    }
+}
+
 /// What a run did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimplifyReport {
@@ -204,6 +355,19 @@ pub struct SimplifyReport {
     pub max_error: f64,
     /// Why it stopped.
     pub stop: StopReason,
+    /// The collapses the engine tried and the validity checks refused, by reason, over the
+    /// whole run (a refused edge is tried again when a neighbour changes, so one edge can count
+    /// several times). Only what the engine tried: edges the kind rules forbid are never tried
+    /// (see [`SimplifyReport::blocked`]).
+    pub refused: Refusals,
+    /// When the target was not reached: every edge left in the output, by the first rule or
+    /// check that forbids its collapse now (kind rules first, then the checks in the order of
+    /// [`Blocker::ALL`]). This is why the target was missed. All zero when it was reached.
+    pub blocked: Refusals,
+    /// The triangle count from which collapses could cross seams: the input's under
+    /// [`Seams::Permissive`], where strict seams ran out under [`Seams::Auto`] (levels above it
+    /// are strict), `None` when every collapse kept the seams.
+    pub permissive_from: Option<usize>,
 }
 
 /// The output of [`simplify`].

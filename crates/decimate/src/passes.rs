@@ -24,7 +24,7 @@ use rayon::prelude::*;
 use crate::candidate::{run_faces, NO_EDGE};
 use crate::greedy::PROGRESS_EVERY;
 use crate::kinds::VertexKind;
-use crate::state::{Refusals, State};
+use crate::state::{State, SweepRefusals};
 use crate::validity::{Refusal, Scratch};
 
 /// A pass stops at the first candidate costlier than [`LIMIT_FACTOR`] times the cost of the
@@ -103,7 +103,7 @@ impl Passes {
             self.candidates = cost_vertices(st, (0..st.pos.len() as u32).collect(), |v, x| v < x);
             self.candidates.par_sort_unstable();
             self.dropped.clear();
-            st.refusals = Refusals::default();
+            st.refusals = SweepRefusals::default();
             let before = st.collapses;
             let mut reported = st.collapses;
             while !st.reached() && !st.one_short_without_border() {
@@ -181,7 +181,7 @@ impl Passes {
             st.attr_buf = buf;
             let outcome = match &plan {
                 Some(plan) => st.check(plan, s),
-                None => Err(Refusal::Invalid),
+                None => Err(Refusal::Invalid(crate::Blocker::WedgePairing)),
             };
             match (plan, outcome) {
                 (Some(plan), Ok(())) => {
@@ -193,8 +193,8 @@ impl Passes {
                 }
                 (plan, outcome) => {
                     self.dropped.push(i);
-                    if plan.is_some() {
-                        st.count_refusal(outcome.err().unwrap_or(Refusal::Invalid));
+                    if let (Some(_), Err(refusal)) = (plan, outcome) {
+                        st.count_refusal(refusal);
                     }
                 }
             }

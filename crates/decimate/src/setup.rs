@@ -48,7 +48,7 @@ impl State<'_> {
             // Manifold and seam vertices have closed fans: no boundary edge to look for.
             let interior = matches!(
                 self.kind[v as usize],
-                VertexKind::Manifold | VertexKind::Seam
+                VertexKind::Manifold | VertexKind::Seam | VertexKind::Crossing
             );
             if boundary_weight <= 0.0 || interior {
                 continue;
@@ -80,7 +80,7 @@ impl State<'_> {
             .map_init(
                 || (Vec::new(), Vec::new(), Vec::new()),
                 |(around, parent, classes), v| {
-                    let k = self.classify(v, around, parent, classes);
+                    let (k, _) = self.classify(v, around, parent, classes);
                     // Complex vertices on a boundary need no lock: they never move anyway.
                     if o.lock_border && k == VertexKind::Border {
                         VertexKind::Locked
@@ -96,16 +96,19 @@ impl State<'_> {
         self.has_border = self.kind.contains(&VertexKind::Border);
     }
 
-    fn classify(
+    /// Position `v`'s kind on the current mesh, and whether a complex kind comes from its
+    /// topology (several fans, non-manifold edges, inconsistent orientation) rather than from
+    /// seams.
+    pub(crate) fn classify(
         &self,
         v: u32,
         around: &mut Vec<(u32, u32, bool)>,
         parent: &mut Vec<u32>,
         classes: &mut Vec<(u32, u32)>,
-    ) -> VertexKind {
+    ) -> (VertexKind, bool) {
         let faces = self.faces(v);
         if faces.is_empty() {
-            return VertexKind::Complex;
+            return (VertexKind::Complex, true);
         }
         // For each incident triangle, its two edges at v: (other vertex, local face, v → other?).
         around.clear();
@@ -151,18 +154,20 @@ impl State<'_> {
             .filter(|&x| root(parent, x) == x)
             .count();
         if broken || fans != 1 {
-            return VertexKind::Complex;
+            return (VertexKind::Complex, true);
         }
         classes.clear();
         classes.extend(faces.iter().map(|&f| self.class(f, v)));
         classes.sort_unstable();
         classes.dedup();
-        match (border_edges, classes.len(), seam_edges) {
+        let kind = match (border_edges, classes.len(), seam_edges) {
             (0, 1, _) => VertexKind::Manifold,
+            (0, _, _) if self.permissive => VertexKind::Crossing,
             (2, 1, _) => VertexKind::Border,
             (0, 2, 2) => VertexKind::Seam,
             _ => VertexKind::Complex,
-        }
+        };
+        (kind, kind == VertexKind::Complex && classes.len() == 1)
     }
 
     pub(crate) fn init_attributes(&mut self, o: &SimplifyOptions) {

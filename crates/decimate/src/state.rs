@@ -32,7 +32,7 @@ pub(crate) struct AttributeState {
 
 /// Why candidates were refused since the counts were last reset.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Refusals {
+pub(crate) struct SweepRefusals {
     pub(crate) error: usize,
     pub(crate) overshoot: usize,
     pub(crate) invalid: usize,
@@ -65,11 +65,17 @@ pub(crate) struct State<'m> {
     pub(crate) record: CollapseRecord,
     pub(crate) largest_error_sq: f64,
     pub(crate) collapses: usize,
-    pub(crate) refusals: Refusals,
+    pub(crate) refusals: SweepRefusals,
+    /// Every refusal of the run, by reason.
+    pub(crate) refused: crate::Refusals,
     /// Room for one summed wedge attribute quadric (see [`crate::candidate`]).
     pub(crate) attr_buf: Vec<f64>,
     /// Whether any vertex is a movable border vertex (else no collapse removes one triangle).
     pub(crate) has_border: bool,
+    /// Whether collapses may cross seams now ([`crate::Seams`]).
+    pub(crate) permissive: bool,
+    /// The live triangle count when collapses started crossing seams.
+    pub(crate) permissive_from: Option<usize>,
 }
 
 impl<'m> State<'m> {
@@ -134,9 +140,12 @@ impl<'m> State<'m> {
             record: CollapseRecord::default(),
             largest_error_sq: 0.0,
             collapses: 0,
-            refusals: Refusals::default(),
+            refusals: SweepRefusals::default(),
+            refused: crate::Refusals::default(),
             attr_buf: Vec::new(),
             has_border: false,
+            permissive: o.seams == crate::Seams::Permissive,
+            permissive_from: (o.seams == crate::Seams::Permissive).then_some(live),
             pos,
         };
         state.classify_all(o);
@@ -204,12 +213,28 @@ impl<'m> State<'m> {
         let stuck = self.live == self.target + 1 && !self.has_border;
         if stuck {
             self.refusals.overshoot += 1;
+            self.refused.add(crate::Blocker::Overshoot);
         }
         stuck
     }
 
+    /// From now on collapses may cross seams: every vertex is classified again with the
+    /// permissive rules (see [`crate::Seams::Auto`]). False, and nothing changed, when no
+    /// vertex is a crossing vertex under them (no seams off the borders).
+    pub(crate) fn go_permissive(&mut self, o: &SimplifyOptions) -> bool {
+        self.permissive = true;
+        self.classify_all(o);
+        if self.kind.contains(&VertexKind::Crossing) {
+            self.permissive_from = Some(self.live);
+            true
+        } else {
+            self.permissive = false;
+            false
+        }
+    }
+
     /// The output mesh and the report.
-    pub(crate) fn finish(self) -> Result<Simplified, DecimateError> {
+    pub(crate) fn finish(self, blocked: crate::Refusals) -> Result<Simplified, DecimateError> {
         let stop = if self.live <= self.target {
             StopReason::TargetReached
         } else if self.refusals.error > 0 {
@@ -240,6 +265,9 @@ impl<'m> State<'m> {
                 collapses: self.collapses,
                 max_error: self.largest_error_sq.sqrt(),
                 stop,
+                refused: self.refused,
+                permissive_from: self.permissive_from,
+                blocked,
             },
             mesh,
             record: self.record,

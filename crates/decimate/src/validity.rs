@@ -8,7 +8,10 @@ use glam::DVec3;
 
 use crate::adjacency::{slot, DEAD};
 use crate::candidate::{At, Plan};
+use crate::kinds::VertexKind;
+use crate::quadric::optimal_attributes;
 use crate::state::State;
+use crate::Blocker;
 
 /// A triangle quality (see [`quality`]) below this counts as zero area: an aspect ratio of about
 /// a million, which no collapse may create (it may keep one the input already had).
@@ -21,8 +24,19 @@ pub(crate) enum Refusal {
     Error,
     /// It would remove more triangles than are left above the target.
     Overshoot,
-    /// Topology, geometry or attributes forbid it.
-    Invalid,
+    /// Topology, geometry or attributes forbid it, for this reason.
+    Invalid(Blocker),
+}
+
+impl Refusal {
+    /// The reason, as the report counts it.
+    pub(crate) fn blocker(self) -> Blocker {
+        match self {
+            Refusal::Error => Blocker::ErrorBound,
+            Refusal::Overshoot => Blocker::Overshoot,
+            Refusal::Invalid(b) => b,
+        }
+    }
 }
 
 /// Reused buffers of [`State::check`] and [`State::apply`].
@@ -38,6 +52,8 @@ pub(crate) struct Scratch {
     pub(crate) nbr_k: Vec<u32>,
     pub(crate) values: Vec<f64>,
     pub(crate) values_f32: Vec<f32>,
+    /// One merged wedge attribute quadric (the UV chart check).
+    pub(crate) merged: Vec<f64>,
 }
 
 impl Scratch {
@@ -46,6 +62,7 @@ impl Scratch {
         Scratch {
             values: vec![0.0; channels],
             values_f32: vec![0.0; channels],
+            merged: vec![0.0; crate::quadric::attribute_stride(channels)],
             ..Scratch::default()
         }
     }
@@ -71,8 +88,9 @@ fn quality_of([a, b, c]: [DVec3; 3], cross_length: f64) -> f64 {
 const MAX_LISTED_NEIGHBOURS: usize = 48;
 
 impl State<'_> {
-    /// Whether moving `v` of live triangle `f` to `p` keeps the triangle acceptable.
-    pub(crate) fn face_ok(&self, f: u32, v: u32, p: DVec3) -> bool {
+    /// Whether moving `v` of live triangle `f` to `p` keeps the triangle acceptable: no flip
+    /// or sharp turn of its normal ([`Blocker::Flip`]), no sliver ([`Blocker::Quality`]).
+    pub(crate) fn face_ok(&self, f: u32, v: u32, p: DVec3) -> Result<(), Blocker> {
         let t = self.tris[f as usize];
         let old = t.map(|x| self.pos[x as usize]);
         let new = t.map(|x| if x == v { p } else { self.pos[x as usize] });
@@ -80,12 +98,16 @@ impl State<'_> {
         let (l_old, l_new) = (n_old.length_squared(), n_new.length_squared());
         let scale = (l_old * l_new).sqrt();
         if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
-            return false;
+            return Err(Blocker::Flip);
         }
         // `q_new >= min(q_old, floor)`: the old quality only matters below the floor.
         let floor = self.min_quality.max(DEGENERATE_QUALITY);
         let q_new = quality_of(new, l_new.sqrt());
-        q_new >= floor || q_new >= quality_of(old, l_old.sqrt())
+        if q_new >= floor || q_new >= quality_of(old, l_old.sqrt()) {
+            Ok(())
+        } else {
+            Err(Blocker::Quality)
+        }
     }
 
     /// Checks `plan` against the current mesh (see the module doc); `s` keeps the two ends'
@@ -109,7 +131,7 @@ impl State<'_> {
             }
         }
         if shared == 0 {
-            return Err(Refusal::Invalid);
+            return Err(Refusal::Invalid(Blocker::LinkCondition));
         }
         if self.live < self.target + shared {
             return Err(Refusal::Overshoot);
@@ -119,8 +141,11 @@ impl State<'_> {
         }
         // The last triangles of a component stay; more than two triangles on the edge make it
         // non-manifold.
-        if s.faces_r.len() + s.faces_k.len() == 2 * shared || shared > 2 {
-            return Err(Refusal::Invalid);
+        if shared > 2 {
+            return Err(Refusal::Invalid(Blocker::NonManifold));
+        }
+        if s.faces_r.len() + s.faces_k.len() == 2 * shared {
+            return Err(Refusal::Invalid(Blocker::LastTriangles));
         }
         let apexes = &apex[..shared];
         // Link condition: the vertices adjacent to both ends are exactly the apexes of the
@@ -164,7 +189,7 @@ impl State<'_> {
             let sr = slot(&t, r);
             let (x, y) = (t[(sr + 1) % 3], t[(sr + 2) % 3]);
             if shared_neighbour(x, s) || shared_neighbour(y, s) {
-                return Err(Refusal::Invalid);
+                return Err(Refusal::Invalid(Blocker::LinkCondition));
             }
             // A triangle (r, x, y) over both apexes becomes (k, x, y): refuse when that one
             // exists already (a tetrahedron would fold into two coincident triangles).
@@ -175,26 +200,173 @@ impl State<'_> {
                     u.contains(&x) && u.contains(&y)
                 })
             {
-                return Err(Refusal::Invalid);
+                return Err(Refusal::Invalid(Blocker::LinkCondition));
             }
-            if !self.face_ok(f, r, plan.p) {
-                return Err(Refusal::Invalid);
-            }
+            self.face_ok(f, r, plan.p).map_err(Refusal::Invalid)?;
             // Every wedge of the removed vertex must have a partner across the edge.
             if self.attr.is_some() {
                 let w = self.corners[f as usize][sr];
                 if !plan.pairs[..plan.npairs].iter().any(|p| p[0] == w) {
-                    return Err(Refusal::Invalid);
+                    return Err(Refusal::Invalid(Blocker::WedgePairing));
                 }
             }
         }
         if plan.at != At::Keep {
             for &f in &s.faces_k {
-                if !self.tris[f as usize].contains(&r) && !self.face_ok(f, k, plan.p) {
-                    return Err(Refusal::Invalid);
+                if !self.tris[f as usize].contains(&r) {
+                    self.face_ok(f, k, plan.p).map_err(Refusal::Invalid)?;
                 }
             }
         }
+        if plan.crossing && !self.uv_charts_hold(plan, s) {
+            return Err(Refusal::Invalid(Blocker::UvFold));
+        }
         Ok(())
+    }
+
+    /// Whether no remaining triangle at either end of crossing collapse `plan` turns over in
+    /// the first UV set: every kept wedge takes the optimal UV of its merged quadric at the new
+    /// position, every removed wedge its kept partner's, and a triangle's signed UV area must
+    /// keep its sign (a chart that folds shows the texture mirrored and overlapped).
+    fn uv_charts_hold(&self, plan: &Plan, s: &mut Scratch) -> bool {
+        let Some(attr) = &self.attr else {
+            return true;
+        };
+        let Some(off) = attr.layout.uv_offset() else {
+            return true;
+        };
+        let uv = &attr.out.uvs[0];
+        let st = attr.stride;
+        let pairs = &plan.pairs[..plan.npairs];
+        // The new UV of every kept wedge of the plan.
+        let mut moved = [(u32::MAX, [0.0f64; 2]); crate::candidate::MAX_PAIRS];
+        let mut nmoved = 0;
+        for &[_, t] in pairs {
+            if moved[..nmoved].iter().any(|m| m.0 == t) {
+                continue;
+            }
+            s.merged
+                .copy_from_slice(&attr.quadrics[t as usize * st..(t as usize + 1) * st]);
+            for &[w, _] in pairs.iter().filter(|p| p[1] == t) {
+                for (m, q) in s.merged.iter_mut().zip(&attr.quadrics[w as usize * st..]) {
+                    *m += q;
+                }
+            }
+            let new = if optimal_attributes(&s.merged, plan.p, &mut s.values) {
+                [s.values[off], s.values[off + 1]]
+            } else {
+                uv[t as usize].as_dvec2().to_array()
+            };
+            moved[nmoved] = (t, new);
+            nmoved += 1;
+        }
+        let moved = &moved[..nmoved];
+        let new_uv = |w: u32| -> [f64; 2] {
+            let t = pairs.iter().find(|p| p[0] == w).map_or(w, |p| p[1]);
+            moved
+                .iter()
+                .find(|m| m.0 == t)
+                .map_or_else(|| uv[t as usize].as_dvec2().to_array(), |m| m.1)
+        };
+        let area = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+            (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        };
+        let (r, k) = (plan.remove, plan.keep);
+        s.faces_r.iter().chain(&s.faces_k).all(|&f| {
+            let t = self.tris[f as usize];
+            if t.contains(&r) && t.contains(&k) {
+                return true;
+            }
+            let c = self.corners[f as usize];
+            let old = c.map(|w| uv[w as usize].as_dvec2().to_array());
+            let new = c.map(new_uv);
+            let (a0, a1) = (area(old[0], old[1], old[2]), area(new[0], new[1], new[2]));
+            a0 == 0.0 || a0 * a1 > 0.0
+        })
+    }
+}
+
+impl State<'_> {
+    /// Why no collapse of edge `(a, b)` passes the kind rules ([`State::evaluate_on`] gave
+    /// none): the blocker of the end that could otherwise move.
+    fn kind_blocker(&self, a: u32, b: u32, count: usize, ef: [u32; 2]) -> Blocker {
+        use crate::kinds::{EdgeKind, CAN_COLLAPSE, REQUIRED_EDGE};
+        let pinned = |v: u32| {
+            matches!(
+                self.kind[v as usize],
+                VertexKind::Complex | VertexKind::Locked
+            )
+        };
+        let why = |v: u32| -> Blocker {
+            match self.kind[v as usize] {
+                VertexKind::Seam | VertexKind::Crossing => Blocker::Seam,
+                VertexKind::Border => Blocker::Border,
+                VertexKind::Locked => Blocker::Locked,
+                VertexKind::Manifold => Blocker::WedgePairing,
+                VertexKind::Complex => {
+                    let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
+                    if self.classify(v, &mut around, &mut parent, &mut classes).1 {
+                        Blocker::NonManifold
+                    } else {
+                        Blocker::SeamJunction
+                    }
+                }
+            }
+        };
+        // An edge with more than two triangles has no edge kind a curve vertex may follow.
+        if count > 2 {
+            return Blocker::NonManifold;
+        }
+        let (ka, kb) = (self.kind[a as usize].index(), self.kind[b as usize].index());
+        let allows = |mover: u32, kind: usize| match REQUIRED_EDGE[kind] {
+            None => true,
+            Some(EdgeKind::Boundary) => count == 1,
+            Some(EdgeKind::Seam) => {
+                count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)
+            }
+        };
+        let ab = CAN_COLLAPSE[ka][kb] && allows(a, ka);
+        let ba = CAN_COLLAPSE[kb][ka] && allows(b, kb);
+        if ab || ba {
+            // The rules allow it: the wedges along the edge do not pair up.
+            return Blocker::WedgePairing;
+        }
+        match (pinned(a), pinned(b)) {
+            (true, false) => why(b),
+            (false, true) => why(a),
+            // Both pinned: topology outranks seams, seams outrank locks.
+            (true, true) => why(a).max(why(b)),
+            (false, false) => why(a),
+        }
+    }
+
+    /// Every live edge by the first rule or check that forbids its collapse now (see
+    /// [`crate::SimplifyReport::blocked`]).
+    pub(crate) fn census(&self, s: &mut Scratch) -> crate::Refusals {
+        let mut out = crate::Refusals::default();
+        let mut buf = vec![0.0; self.attr_buf.len()];
+        let mut around = Vec::new();
+        for v in 0..self.pos.len() as u32 {
+            if self.dead[v as usize] {
+                continue;
+            }
+            self.fan_edges(v, &mut around);
+            for run in around.chunk_by(|a, b| a.0 == b.0) {
+                let x = run[0].0;
+                if x < v {
+                    continue;
+                }
+                let ef = crate::candidate::run_faces(run);
+                match self.evaluate_on(v, x, run.len(), ef, &mut buf) {
+                    None => out.add(self.kind_blocker(v, x, run.len(), ef)),
+                    Some(plan) => {
+                        if let Err(refusal) = self.check(&plan, s) {
+                            out.add(refusal.blocker());
+                        }
+                    }
+                }
+            }
+        }
+        out
     }
 }

@@ -2,7 +2,7 @@
 
 use std::cell::Cell;
 
-use curvlod_decimate::{simplify, Engine, SimplifyOptions, StopReason, Target};
+use curvlod_decimate::{simplify, Blocker, Engine, SimplifyOptions, StopReason, Target};
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
 
@@ -587,4 +587,64 @@ fn the_passes_engine_stays_close_to_the_greedy_order() {
         passes.report.max_error,
         greedy.report.max_error
     );
+}
+
+/// The undirected edges of `m`'s triangles.
+fn edge_count(m: &Mesh) -> usize {
+    let mut edges: Vec<(u32, u32)> = m
+        .triangles()
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]))))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges.len()
+}
+
+#[test]
+fn a_missed_target_says_which_rule_blocks_every_edge_left() {
+    each_engine(|| {
+        // The cube's 8 corners are where three UV charts meet: pinned, so 12 triangles is the
+        // floor, and each of its 18 edges joins two pinned corners.
+        let m = cube_with_uv_seams(6);
+        let out = simplify(&m, &to(4)).unwrap();
+        let r = &out.report;
+        assert_eq!(r.triangles, 12);
+        assert_eq!(r.stop, StopReason::NothingCollapsible);
+        assert_eq!(r.blocked.total(), edge_count(&out.mesh), "{:?}", r.blocked);
+        assert_eq!(r.blocked.get(Blocker::SeamJunction), 18, "{:?}", r.blocked);
+        assert_eq!(r.blocked.dominant(), Some(Blocker::SeamJunction));
+        // A reached target blocks nothing.
+        let out = simplify(&m, &to(100)).unwrap();
+        assert_eq!(out.report.stop, StopReason::TargetReached);
+        assert_eq!(out.report.blocked.total(), 0);
+    });
+}
+
+#[test]
+fn the_error_bound_and_the_link_condition_are_named() {
+    each_engine(|| {
+        // A tetrahedron cannot lose a triangle: every collapse would fold it (link condition).
+        let m = Mesh::from_triangles(
+            vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+            vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        )
+        .unwrap();
+        let out = simplify(&m, &to(2)).unwrap();
+        assert_eq!(out.report.triangles, 4);
+        let b = out.report.blocked;
+        assert_eq!(b.total(), 6, "{b:?}");
+        assert_eq!(b.get(Blocker::LinkCondition), 6, "{b:?}");
+        // A bound below every collapse's error: every edge of the sphere is the error bound's.
+        let m = bumpy_sphere(2, 4);
+        let o = SimplifyOptions {
+            max_error: Some(1e-9),
+            ..to(10)
+        };
+        let out = simplify(&m, &o).unwrap();
+        assert_eq!(out.report.stop, StopReason::ErrorBound);
+        assert_eq!(out.report.triangles, m.triangle_count());
+        assert_eq!(out.report.blocked.get(Blocker::ErrorBound), edge_count(&m));
+        assert!(out.report.refused.get(Blocker::ErrorBound) > 0);
+    });
 }

@@ -15,7 +15,7 @@ use curvlod_io::{Node, Scene, SceneMesh, Transform};
 use serde::Serialize;
 use serde_json::{json, Value};
 
-use crate::chain::LevelSummary;
+use crate::chain::{LevelSummary, RunSummary};
 use crate::{LodChain, LodError, LodOptions};
 
 /// The extension's name.
@@ -30,6 +30,8 @@ pub struct BundleReport {
     pub name: Option<String>,
     /// The levels, finest first.
     pub levels: Vec<LevelSummary>,
+    /// What the decimation run did, and what stopped it short of a level's target.
+    pub run: RunSummary,
     /// Seconds in the decimation run.
     pub simplify_seconds: f64,
     /// Seconds rebuilding the levels from the collapse record.
@@ -143,6 +145,7 @@ pub fn bundle<E: From<LodError>>(
             mesh: m,
             name: source.name.clone(),
             levels: chain.summaries(),
+            run: RunSummary::of(&chain.report),
             simplify_seconds: chain.simplify_seconds,
             replay_seconds: chain.replay_seconds,
             measure_seconds: chain.reference_seconds

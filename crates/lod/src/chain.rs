@@ -154,6 +154,40 @@ pub struct LevelSummary {
     pub collapse_error: f64,
     /// Screen-coverage threshold.
     pub coverage: f32,
+    /// Whether the level's collapses crossed seams (`Seams::Auto` went permissive above it).
+    pub permissive: bool,
+}
+
+/// What the chain's decimation run did, for reports and `--json`: why it stopped and, when it
+/// stopped short, what refused the last collapses (see `SimplifyReport`).
+#[derive(Clone, Debug, Serialize)]
+pub struct RunSummary {
+    /// Triangles the run reached.
+    pub triangles: usize,
+    /// The coarsest level's target.
+    pub target_triangles: usize,
+    /// `SimplifyReport::stop`, as text.
+    pub stop: String,
+    /// `SimplifyReport::blocked` by blocker name (non-zero counts only).
+    pub blocked: std::collections::BTreeMap<&'static str, usize>,
+    /// `SimplifyReport::refused` by blocker name (non-zero counts only).
+    pub refused: std::collections::BTreeMap<&'static str, usize>,
+    /// `SimplifyReport::permissive_from`: levels below this many triangles crossed seams.
+    pub permissive_from: Option<usize>,
+}
+
+impl RunSummary {
+    /// The summary of `report`.
+    pub fn of(report: &SimplifyReport) -> RunSummary {
+        RunSummary {
+            triangles: report.triangles,
+            target_triangles: report.target_triangles,
+            stop: format!("{:?}", report.stop),
+            blocked: report.blocked.named().into_iter().collect(),
+            refused: report.refused.named().into_iter().collect(),
+            permissive_from: report.permissive_from,
+        }
+    }
 }
 
 /// A chain of levels, finest first, from one decimation run.
@@ -304,6 +338,10 @@ impl LodChain {
                 mean: l.error.mean,
                 collapse_error: l.collapse_error,
                 coverage: l.coverage,
+                permissive: self
+                    .report
+                    .permissive_from
+                    .is_some_and(|n| l.mesh.triangle_count() < n),
             })
             .collect()
     }

@@ -18,7 +18,7 @@ mod chain;
 mod coverage;
 
 pub use bundle::{bundle, merge_mesh, Bundle, BundleReport, Importance};
-pub use chain::{LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure};
+pub use chain::{LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure, RunSummary};
 pub use coverage::Coverage;
 
 use thiserror::Error;
