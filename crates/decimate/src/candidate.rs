@@ -130,7 +130,11 @@ impl State<'_> {
         let mut npairs = 0;
         let mut crossing = false;
         let multi = |v: u32| self.kind[v as usize] == VertexKind::Crossing;
-        if let Some(attr) = self.attr.as_ref().filter(|_| self.permissive && (multi(remove) || multi(keep))) {
+        if let Some(attr) = self
+            .attr
+            .as_ref()
+            .filter(|_| self.permissive && (multi(remove) || multi(keep)))
+        {
             for &f in &ef[..count.min(2)] {
                 let s = &self.tris[f as usize];
                 let pair = [
@@ -157,7 +161,9 @@ impl State<'_> {
             };
             let targets = [pairs[0][1], pairs[npairs - 1][1]];
             let nearest = |w: u32, buf: &mut [f64]| {
-                if targets[0] == targets[1] || merge_cost(w, targets[0], buf) <= merge_cost(w, targets[1], buf) {
+                if targets[0] == targets[1]
+                    || merge_cost(w, targets[0], buf) <= merge_cost(w, targets[1], buf)
+                {
                     targets[0]
                 } else {
                     targets[1]

@@ -304,7 +304,8 @@ impl State<'_> {
                 VertexKind::Locked => Blocker::Locked,
                 VertexKind::Manifold => Blocker::WedgePairing,
                 VertexKind::Complex => {
-                    let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
+                    let (mut around, mut parent, mut classes) =
+                        (Vec::new(), Vec::new(), Vec::new());
                     if self.classify(v, &mut around, &mut parent, &mut classes).1 {
                         Blocker::NonManifold
                     } else {

@@ -2,7 +2,7 @@
 
 use std::cell::Cell;
 
-use curvlod_decimate::{simplify, Blocker, Engine, SimplifyOptions, StopReason, Target};
+use curvlod_decimate::{simplify, Blocker, Engine, Seams, SimplifyOptions, StopReason, Target};
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
 
@@ -647,4 +647,181 @@ fn the_error_bound_and_the_link_condition_are_named() {
         assert_eq!(out.report.blocked.get(Blocker::ErrorBound), edge_count(&m));
         assert!(out.report.refused.get(Blocker::ErrorBound) > 0);
     });
+}
+
+/// A bumpy sphere cut into eight UV charts, one per octant (by triangle centroid): each chart
+/// is the projection onto the plane across its octant's direction, counter-clockwise seen from
+/// outside, and offset so that charts do not overlap. Six points where four charts meet and
+/// many where three do: strict seams pin them all.
+fn sphere_with_octant_charts(subdivisions: u32) -> Mesh {
+    let s = bumpy_sphere(subdivisions, 5);
+    let mut b = MeshBuilder::new();
+    let mut uvs = Vec::new();
+    let mut wedge = std::collections::HashMap::new();
+    for t in s.triangles() {
+        let p = t.map(|v| s.positions()[v as usize]);
+        let c = (p[0] + p[1] + p[2]) / 3.0;
+        let chart = (c.x > 0.0) as u32 | ((c.y > 0.0) as u32) << 1 | ((c.z > 0.0) as u32) << 2;
+        let d = Vec3::new(c.x.signum(), c.y.signum(), c.z.signum()).normalize();
+        let e1 = d.any_orthonormal_vector();
+        let e2 = d.cross(e1);
+        let corners = t.map(|v| {
+            *wedge.entry((v, chart)).or_insert_with(|| {
+                let q = s.positions()[v as usize];
+                uvs.push(Vec2::new(3.0 * chart as f32 + q.dot(e1), q.dot(e2)));
+                b.add_vertex(q)
+            })
+        });
+        b.add_triangle(corners);
+    }
+    b.add_uv_set(uvs);
+    b.build().unwrap()
+}
+
+/// Whether every triangle keeps a counter-clockwise UV triangle (no chart folded).
+fn uv_unfolded(m: &Mesh) -> bool {
+    let uv = &m.attributes().uvs[0];
+    m.corners().iter().all(|c| {
+        let [a, b, d] = c.map(|w| uv[w as usize]);
+        (b - a).perp_dot(d - a) >= 0.0
+    })
+}
+
+#[test]
+fn permissive_seams_keep_the_sphere_closed_and_its_charts_unfolded() {
+    each_engine(|| {
+        let m = sphere_with_octant_charts(4);
+        assert!(m.topology_report().watertight && uv_unfolded(&m));
+        // A tetrahedron: strict seams keep the points where three or four charts meet.
+        let target = 4;
+        let strict = simplify(&m, &to(target)).unwrap();
+        assert!(strict.report.triangles > target + 1, "{:?}", strict.report);
+        assert!(strict.report.blocked.get(Blocker::SeamJunction) > 0);
+        assert_eq!(strict.report.permissive_from, None);
+        for seams in [Seams::Permissive, Seams::Auto] {
+            let out = simplify(
+                &m,
+                &SimplifyOptions {
+                    seams,
+                    ..to(target)
+                },
+            )
+            .unwrap();
+            let r = &out.report;
+            // The target reached or the reason stated.
+            assert!(
+                r.stop == StopReason::TargetReached || r.blocked.total() > 0,
+                "{seams:?}: {r:?}"
+            );
+            let topo = out.mesh.topology_report();
+            assert!(
+                topo.watertight && topo.genus == Some(0),
+                "{seams:?}: {topo:?}"
+            );
+            assert!(is_manifold(&out.mesh));
+            assert!(faces_point_outward(&out.mesh), "{seams:?}");
+            assert!(uv_unfolded(&out.mesh), "{seams:?}: a UV chart folded");
+            let expected_from = match seams {
+                Seams::Permissive => m.triangle_count(),
+                _ => strict.report.triangles,
+            };
+            assert_eq!(r.permissive_from, Some(expected_from), "{seams:?}");
+        }
+        // Auto is the strict run down to where strict stopped: the record's prefix replays to
+        // the strict output.
+        let auto = simplify(
+            &m,
+            &SimplifyOptions {
+                seams: Seams::Auto,
+                ..to(target)
+            },
+        )
+        .unwrap();
+        let prefix = auto.record.replay(&m, strict.report.triangles).unwrap();
+        assert_eq!(prefix, strict.mesh);
+    });
+}
+
+#[test]
+fn permissive_seams_do_not_depend_on_the_thread_count() {
+    let m = sphere_with_octant_charts(4);
+    for engine in [Engine::Greedy, Engine::Passes] {
+        for seams in [Seams::Permissive, Seams::Auto] {
+            let options = SimplifyOptions {
+                target: Target::Ratio(0.02),
+                engine,
+                seams,
+                ..SimplifyOptions::default()
+            };
+            let runs: Vec<_> = [1, 2, 4]
+                .into_iter()
+                .map(|threads| {
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap()
+                        .install(|| simplify(&m, &options).unwrap())
+                })
+                .collect();
+            assert_eq!(runs[0], runs[1], "{engine:?} {seams:?}: 1 and 2 threads");
+            assert_eq!(runs[0], runs[2], "{engine:?} {seams:?}: 1 and 4 threads");
+        }
+    }
+}
+
+/// A test that cannot run here skips with `why`; under CI (`CI=true`) that is a failure.
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
+#[test]
+fn auto_seams_reach_the_textured_bunnys_target_that_strict_seams_miss() {
+    let shared = match std::env::var_os("CURVLOD_SHARED") {
+        Some(d) => std::path::PathBuf::from(d),
+        None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
+    };
+    // CesiumMilkTruck is not here: at 2 % it stops at 78 of 72 (link condition).
+    for name in ["meshes/meshlab/sample/bunny10k_textured.obj"] {
+        let path = shared.join(name);
+        if !path.exists() {
+            skip(&format!("skipping: {} not found", path.display()));
+            return;
+        }
+        let m = curvlod_io::read(&path).unwrap().mesh;
+        each_engine(|| {
+            let strict = simplify(
+                &m,
+                &SimplifyOptions {
+                    target: Target::Ratio(0.02),
+                    ..defaults()
+                },
+            )
+            .unwrap();
+            let target = strict.report.target_triangles;
+            assert!(
+                strict.report.triangles > target + target / 100 + 1,
+                "{name}: {:?}",
+                strict.report
+            );
+            let auto = SimplifyOptions {
+                target: Target::Ratio(0.02),
+                seams: Seams::Auto,
+                ..defaults()
+            };
+            let out = simplify(&m, &auto).unwrap();
+            let r = &out.report;
+            assert!(r.triangles <= target + target / 100 + 1, "{name}: {r:?}");
+            assert_eq!(r.permissive_from, Some(strict.report.triangles), "{name}");
+            let (before, after) = (m.topology_report(), out.mesh.topology_report());
+            assert!(
+                after.nonmanifold_edges <= before.nonmanifold_edges,
+                "{name}: {after:?}"
+            );
+            assert_eq!(after.misoriented_edges, 0, "{name}");
+        });
+    }
 }
