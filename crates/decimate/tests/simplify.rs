@@ -785,7 +785,8 @@ fn auto_seams_reach_the_textured_bunnys_target_that_strict_seams_miss() {
         None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
     };
     // CesiumMilkTruck is not here: at 2 % it stops at 78 of 72 (link condition).
-    for name in ["meshes/meshlab/sample/bunny10k_textured.obj"] {
+    let name = "meshes/meshlab/sample/bunny10k_textured.obj";
+    {
         let path = shared.join(name);
         if !path.exists() {
             skip(&format!("skipping: {} not found", path.display()));
