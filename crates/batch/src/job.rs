@@ -4,7 +4,7 @@
 
 use anyhow::Context as _;
 use curvlod_curvature::ImportanceOptions;
-use curvlod_decimate::{Engine, Guidance};
+use curvlod_decimate::{Engine, Guidance, Seams};
 use curvlod_lod::{Coverage, Levels, LodOptions};
 use curvlod_mesh::Mesh;
 use curvlod_metrics::MetricsOptions;
@@ -23,6 +23,11 @@ pub struct LodJob {
     /// The collapse engine, written `"passes"` or `"greedy"`.
     #[serde(with = "engine_serde", default)]
     pub engine: Engine,
+    /// How seams constrain the collapses, written `"strict"`, `"permissive"` or `"auto"`.
+    /// Default `auto`: strict for every level strict seams reach, permissive below. A record
+    /// without it was made before there was a choice, with strict seams.
+    #[serde(with = "seams_serde", default)]
+    pub seams: Seams,
     /// Control-sphere radii (fractions of the longest bounding-box side unless `absolute`).
     pub radius: Vec<f64>,
     /// Radii in model units.
@@ -45,6 +50,7 @@ impl Default for LodJob {
             max_errors: None,
             curvature_weight: 0.0,
             engine: Engine::default(),
+            seams: Seams::Auto,
             radius: vec![0.02, 0.05, 0.1],
             absolute: false,
             split: false,
@@ -63,7 +69,11 @@ impl LodJob {
                 Some(e) => Levels::MaxErrors(e.clone()),
                 None => Levels::Ratios(self.ratios.clone()),
             })
-            .with_simplify(curvlod_decimate::SimplifyOptions::default().with_engine(self.engine))
+            .with_simplify(
+                curvlod_decimate::SimplifyOptions::default()
+                    .with_engine(self.engine)
+                    .with_seams(self.seams),
+            )
             .with_metrics(
                 MetricsOptions::default()
                     .with_samples(self.samples)
@@ -126,6 +136,32 @@ mod engine_serde {
             "greedy" => Ok(Engine::Greedy),
             other => Err(serde::de::Error::custom(format!(
                 "unknown engine {other:?}: expected \"passes\" or \"greedy\""
+            ))),
+        }
+    }
+}
+
+/// The name of a [`Seams`] choice, as the command line and the JSON records spell it.
+pub fn seams_name(seams: Seams) -> &'static str {
+    seams.name()
+}
+
+/// `Seams` as `"strict"` / `"permissive"` / `"auto"` in JSON.
+mod seams_serde {
+    use curvlod_decimate::Seams;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(seams: &Seams, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(super::seams_name(*seams))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Seams, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "strict" => Ok(Seams::Strict),
+            "permissive" => Ok(Seams::Permissive),
+            "auto" => Ok(Seams::Auto),
+            other => Err(serde::de::Error::custom(format!(
+                "unknown seams {other:?}: expected \"strict\", \"permissive\" or \"auto\""
             ))),
         }
     }
