@@ -172,3 +172,90 @@ fn lod_glbs_pass_the_validator_and_load_every_level_in_babylon() {
         check(&out, 3, materials);
     }
 }
+
+/// `curvlod info FILE` reads the file back (whatever curvlod writes it reads).
+fn reads_back(glb: &Path) {
+    let out = Command::new(env!("CARGO_BIN_EXE_curvlod"))
+        .arg("info")
+        .arg(glb)
+        .output()
+        .expect("curvlod runs");
+    assert!(
+        out.status.success(),
+        "curvlod cannot read back {}: {}",
+        glb.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn quantized_and_compressed_glbs_pass_the_validator_and_load_every_level() {
+    if let Some(why) = missing_tools() {
+        skip(&format!(
+            "skipping the glTF-Validator and Babylon.js check: {why}"
+        ));
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (name, flags) in [
+        ("q", &["--quantize"][..]),
+        ("c", &["--compress"][..]),
+        ("qc", &["--quantize", "--compress"][..]),
+    ] {
+        let out = dir.path().join(format!("blob-{name}.glb"));
+        let report = lod("builtin:blob", &out, flags);
+        assert_eq!(report["quantized"], flags.contains(&"--quantize"));
+        assert_eq!(report["compressed"], flags.contains(&"--compress"));
+        check(&out, 5, 1);
+        reads_back(&out);
+        // The simplified GLB too.
+        let simplified = dir.path().join(format!("blob-simplified-{name}.glb"));
+        let status = Command::new(env!("CARGO_BIN_EXE_curvlod"))
+            .args([
+                "simplify",
+                "builtin:blob",
+                "--ratio",
+                "0.2",
+                "--quiet",
+                "-o",
+            ])
+            .arg(&simplified)
+            .args(flags)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let (ok, report, text) = node("validate.mjs", &[&simplified]);
+        assert!(ok && report["errors"] == 0, "{text}");
+        reads_back(&simplified);
+    }
+
+    let Some(shared) = shared() else {
+        skip("skipping the textured glTF and OBJ inputs: ../shared/meshes not found");
+        return;
+    };
+    let meshes = shared.join("meshes");
+    for (input, materials) in [
+        ("meshlab/sample/gltf/DamagedHelmet/DamagedHelmet.gltf", 1),
+        ("trimesh/models/CesiumMilkTruck.glb", 2),
+        ("meshlab/sample/bunny10k_textured.obj", 1),
+    ] {
+        let path = meshes.join(input);
+        let out = dir.path().join(format!(
+            "{}-qc.glb",
+            Path::new(input).file_stem().unwrap().to_string_lossy()
+        ));
+        lod(
+            path.to_str().unwrap(),
+            &out,
+            &[
+                "--ratios",
+                "1,0.5,0.1",
+                "--quantize",
+                "--compress",
+                "--split",
+            ],
+        );
+        check(&out, 3, materials);
+        reads_back(&out);
+    }
+}

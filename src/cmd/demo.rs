@@ -78,7 +78,14 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         };
         let made = super::lod::build(ctx.quiet, &scene, &options, &curvature)?;
         let path = dir.join(format!("blob-{name}.glb"));
-        curvlod_io::write_glb(&path, &made.scene)?;
+        curvlod_io::write_glb_with(
+            &path,
+            &made.scene,
+            &curvlod_io::GlbOptions {
+                optimize: true,
+                ..Default::default()
+            },
+        )?;
         let levels: Vec<String> = made.reports[0]
             .levels
             .iter()

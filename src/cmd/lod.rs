@@ -83,6 +83,26 @@ pub struct LodFlags {
     /// Random surface samples per mesh for measuring each level (plus vertices and edges).
     #[arg(long, default_value_t = 50_000)]
     pub samples: usize,
+    /// How each level is measured: `scaled` (a sample budget per level, fast) or `full`
+    /// (every sample at every level; see BENCHMARKS.md for the difference).
+    #[arg(long, value_enum, default_value_t = MeasureArg::Scaled)]
+    pub measure: MeasureArg,
+    /// Quantize the geometry (KHR_mesh_quantization at gltfpack's default precisions:
+    /// positions 14 bits, normals 8, UVs 12); the levels are measured as quantized.
+    #[arg(long)]
+    pub quantize: bool,
+    /// Compress the geometry (EXT_meshopt_compression, required by the file).
+    #[arg(long)]
+    pub compress: bool,
+}
+
+/// `--measure`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum MeasureArg {
+    /// A sample budget per level, refined near the largest distance.
+    Scaled,
+    /// Every sample at every level.
+    Full,
 }
 
 impl LodFlags {
@@ -99,6 +119,12 @@ impl LodFlags {
             resolution: self.resolution,
             pixel_error: self.pixel_error,
             samples: self.samples,
+            measure: match self.measure {
+                MeasureArg::Scaled => curvlod_batch::MeasureKind::Scaled,
+                MeasureArg::Full => curvlod_batch::MeasureKind::Full,
+            },
+            quantize: self.quantize,
+            compress: self.compress,
         }
     }
 }
@@ -184,8 +210,18 @@ pub fn build(
 
 fn print_table(report: &LodReport) {
     println!(
-        "{} → {} ({:.2} s, curvature weight {})",
-        report.input, report.output, report.seconds, report.curvature_weight
+        "{} → {} ({:.2} s, curvature weight {}, {} bytes{}{})",
+        report.input,
+        report.output,
+        report.seconds,
+        report.curvature_weight,
+        report.bytes,
+        if report.quantized { ", quantized" } else { "" },
+        if report.compressed {
+            ", compressed"
+        } else {
+            ""
+        },
     );
     for mesh in &report.meshes {
         println!(
@@ -199,18 +235,27 @@ fn print_table(report: &LodReport) {
             mesh.measure_seconds
         );
         println!(
-            "  {:>5} {:>10} {:>12} {:>12} {:>12}",
-            "level", "triangles", "hausdorff", "rms", "coverage"
+            "  {:>5} {:>10} {:>12} {:>12} {:>12} {:>10}",
+            "level", "triangles", "hausdorff", "rms", "coverage", "bytes"
         );
         for (k, l) in mesh.levels.iter().enumerate() {
             println!(
-                "  {:>5} {:>10} {:>12.3e} {:>12.3e} {:>12.3e}",
-                k, l.triangles, l.hausdorff, l.rms, l.coverage
+                "  {:>5} {:>10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10}",
+                k, l.triangles, l.hausdorff, l.rms, l.coverage, l.bytes
             );
         }
     }
-    for s in &report.split {
-        println!("wrote {s}");
+    let levels: Vec<String> = report.level_bytes.iter().map(|b| b.to_string()).collect();
+    println!(
+        "geometry bytes per level: {}; file {} bytes",
+        levels.join(", "),
+        report.bytes
+    );
+    for (k, s) in report.split.iter().enumerate() {
+        match report.split_bytes.get(k) {
+            Some(b) => println!("wrote {s} ({b} bytes)"),
+            None => println!("wrote {s}"),
+        }
     }
 }
 

@@ -59,6 +59,13 @@ pub struct Args {
     /// cheapest-first order).
     #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
     pub engine: super::EngineArg,
+    /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
+    /// default precisions: positions 14 bits, normals 8, UVs 12).
+    #[arg(long)]
+    pub quantize: bool,
+    /// With a .glb output: compress the geometry (EXT_meshopt_compression, required).
+    #[arg(long)]
+    pub compress: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -79,11 +86,24 @@ struct Report {
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
+    /// Bytes of the file written (`.glb` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bytes: Option<usize>,
+    /// Largest distance a vertex moved by quantization, relative to the bounding-box diagonal
+    /// (`--quantize` only): the file's geometry is within this of the simplified mesh.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quantization_error: Option<f64>,
 }
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     input::check_not_input(&args.input, &args.output)?;
     let format = OutputFormat::of(&args.output)?;
+    if (args.quantize || args.compress) && !matches!(format, OutputFormat::Glb) {
+        bail!(
+            "--quantize and --compress are for .glb outputs; {} is not one",
+            args.output.display()
+        );
+    }
     let model = input::load_surface(&args.input)?;
     let mesh = &model.mesh;
     let started = Instant::now();
@@ -123,8 +143,14 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    format.write(&args.output, &result.mesh, &model)?;
-    let report = report(&args, &result.report, curvature_seconds, simplify_seconds);
+    let bytes = format.write(&args.output, &result.mesh, &model, &args)?;
+    let mut report = report(&args, &result.report, curvature_seconds, simplify_seconds);
+    report.bytes = bytes;
+    if args.quantize {
+        let diagonal = mesh.bounding_box().map_or(0.0, |b| b.diagonal() as f64);
+        report.quantization_error = curvlod_io::PositionGrid::over([&result.mesh])
+            .map(|g| g.max_error() as f64 / diagonal.max(f64::MIN_POSITIVE));
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else if !ctx.quiet {
@@ -162,6 +188,8 @@ fn report(
         curvature_weight: args.curvature.curvature_weight,
         curvature_seconds,
         simplify_seconds,
+        bytes: None,
+        quantization_error: None,
     }
 }
 
@@ -192,7 +220,14 @@ impl OutputFormat {
 
     /// Writes `mesh` (the simplified `model.mesh`) atomically, with the input's materials for
     /// OBJ and glTF, and for glTF its textures, samplers and images too.
-    fn write(&self, path: &Path, mesh: &Mesh, model: &Model) -> anyhow::Result<()> {
+    /// Returns the bytes written for a GLB.
+    fn write(
+        &self,
+        path: &Path,
+        mesh: &Mesh,
+        model: &Model,
+        args: &Args,
+    ) -> anyhow::Result<Option<usize>> {
         match self {
             OutputFormat::Ply => curvlod_io::write_ply(path, mesh)?,
             OutputFormat::Obj => curvlod_io::write_obj(path, mesh, &model.materials)?,
@@ -204,13 +239,18 @@ impl OutputFormat {
                 scene.images = source.images;
                 scene.extensions_used = source.extensions_used;
                 scene.extensions_required = source.extensions_required;
-                curvlod_io::write_glb_with(
+                let sizes = curvlod_io::write_glb_with(
                     path,
                     &scene,
-                    &curvlod_io::GlbOptions { optimize: true },
+                    &curvlod_io::GlbOptions {
+                        optimize: true,
+                        quantize: args.quantize,
+                        compress: args.compress,
+                    },
                 )?;
+                return Ok(Some(sizes.total));
             }
         }
-        Ok(())
+        Ok(None)
     }
 }

@@ -33,6 +33,8 @@ const page = `<!doctype html><html><body style="margin:0">
 <script src="/babylonjs.loaders.js"></script>
 <script>
 window.result = (async () => {
+  // EXT_meshopt_compression's decoder from the local npm copy, not Babylon's CDN.
+  BABYLON.MeshoptCompression.Configuration = { decoder: { url: "/meshopt_decoder.js" } };
   const canvas = document.getElementById("c");
   let engine, webgl = true;
   try { engine = new BABYLON.Engine(canvas, true, { preserveDrawingBuffer: true }); }
@@ -86,6 +88,10 @@ const files = {
   "/babylonjs.loaders.js": [
     "text/javascript",
     () => readFileSync(join(here, "node_modules/babylonjs-loaders/babylonjs.loaders.js")),
+  ],
+  "/meshopt_decoder.js": [
+    "text/javascript",
+    () => readFileSync(join(here, "node_modules/meshoptimizer/meshopt_decoder.cjs")),
   ],
   "/model.glb": ["model/gltf-binary", () => readFileSync(file)],
 };

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what tests/gltf_check.rs needs: the npm packages pinned in package-lock.json
-# (Khronos glTF-Validator, Babylon.js and its loaders, playwright-core) and Debian's Chromium.
+# (Khronos glTF-Validator, Babylon.js and its loaders, playwright-core, meshoptimizer's decoder
+# for Babylon, gltfpack as a peer) and Debian's Chromium.
 # Safe to run again: it does only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -8,7 +9,8 @@ if ! command -v node >/dev/null 2>&1; then
   echo "gltf-check: node is not installed; the glTF check will be skipped" >&2
   exit 0
 fi
-if [ ! -d node_modules/gltf-validator ] || [ ! -d node_modules/babylonjs-loaders ] || [ ! -d node_modules/playwright-core ]; then
+if [ ! -d node_modules/gltf-validator ] || [ ! -d node_modules/babylonjs-loaders ] || [ ! -d node_modules/playwright-core ] \
+  || [ ! -d node_modules/meshoptimizer ] || [ ! -d node_modules/gltfpack ]; then
   npm ci --no-audit --no-fund --loglevel=error
 fi
 if [ ! -x "${CHROMIUM:-/usr/bin/chromium}" ]; then

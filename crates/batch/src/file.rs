@@ -29,8 +29,20 @@ pub struct LodReport {
     pub radius: Vec<f64>,
     /// Seconds building the bundle (curvature, decimation, measuring), not reading or writing.
     pub seconds: f64,
-    /// One report per source mesh.
+    /// One report per source mesh (each level's `bytes` filled in from the written GLB).
     pub meshes: Vec<BundleReport>,
+    /// Bytes of the written GLB.
+    pub bytes: usize,
+    /// Per level, the bytes of its geometry in the GLB, summed over the source meshes (a
+    /// mesh with a shorter chain counts once, at its own last level).
+    pub level_bytes: Vec<usize>,
+    /// With `split`: the bytes of each `OUT_LOD<k>.glb`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub split_bytes: Vec<usize>,
+    /// How the GLBs were written: `quantize` and `compress` as asked (always in GPU order).
+    pub quantized: bool,
+    /// Whether the GLBs use `EXT_meshopt_compression`.
+    pub compressed: bool,
     /// What could not be carried into the glTF scene (said once per kind).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
@@ -125,13 +137,27 @@ pub fn lod_model_then(
         &mut |m, progress| (stage.borrow_mut())(Stage::Simplify { mesh: m, progress }),
     )?;
     let seconds = started.elapsed().as_secs_f64();
-    curvlod_io::write_glb(output, &made.scene)?;
+    let glb = job.glb_options();
+    let sizes = curvlod_io::write_glb_with(output, &made.scene, &glb)?;
+    let mut reports = made.reports.clone();
+    let mut level_bytes = vec![0usize; made.level_count()];
+    for report in &mut reports {
+        let Some((_, ids)) = made.levels.iter().find(|(m, _)| *m == report.mesh) else {
+            continue;
+        };
+        for (k, (level, &id)) in report.levels.iter_mut().zip(ids).enumerate() {
+            level.bytes = sizes.meshes.get(id).copied().unwrap_or(0);
+            level_bytes[k] += level.bytes;
+        }
+    }
     let mut split = Vec::new();
+    let mut split_bytes = Vec::new();
     if job.split {
         for k in 0..made.level_count() {
             let path = level_path(output, k);
-            curvlod_io::write_glb(&path, &made.level(&scene, k))?;
+            let sizes = curvlod_io::write_glb_with(&path, &made.level(&scene, k), &glb)?;
             split.push(path.display().to_string());
+            split_bytes.push(sizes.total);
         }
     }
     then(&scene, &made)?;
@@ -143,7 +169,12 @@ pub fn lod_model_then(
         engine: crate::engine_name(job.engine),
         radius: job.radius.clone(),
         seconds,
-        meshes: made.reports,
+        meshes: reports,
+        bytes: sizes.total,
+        level_bytes,
+        split_bytes,
+        quantized: job.quantize,
+        compressed: job.compress,
         warnings,
     })
 }

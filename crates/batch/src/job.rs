@@ -35,6 +35,28 @@ pub struct LodJob {
     pub pixel_error: f32,
     /// Random surface samples per mesh for measuring each level (plus vertices and edges).
     pub samples: usize,
+    /// How each level is measured: `"scaled"` (a per-level sample budget, the default) or
+    /// `"full"` (every sample at every level); BENCHMARKS.md gives the error bars.
+    #[serde(default)]
+    pub measure: MeasureKind,
+    /// Write `KHR_mesh_quantization` (gltfpack's default precisions); the levels are measured
+    /// as quantized.
+    #[serde(default)]
+    pub quantize: bool,
+    /// Write `EXT_meshopt_compression`.
+    #[serde(default)]
+    pub compress: bool,
+}
+
+/// How a job measures its levels (see `curvlod_lod::Measure`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeasureKind {
+    /// `Measure::default()`: a per-level sample budget, refined near the max.
+    #[default]
+    Scaled,
+    /// `Measure::Full`: every sample at every level.
+    Full,
 }
 
 impl Default for LodJob {
@@ -51,6 +73,9 @@ impl Default for LodJob {
             resolution: 1080.0,
             pixel_error: 1.0,
             samples: 50_000,
+            measure: MeasureKind::Scaled,
+            quantize: false,
+            compress: false,
         }
     }
 }
@@ -73,11 +98,24 @@ impl LodJob {
                 edge_samples: self.samples,
                 ..MetricsOptions::default()
             },
-            measure: curvlod_lod::Measure::default(),
+            measure: match self.measure {
+                MeasureKind::Scaled => curvlod_lod::Measure::default(),
+                MeasureKind::Full => curvlod_lod::Measure::Full,
+            },
+            quantize: self.quantize,
             coverage: Coverage {
                 resolution: self.resolution,
                 pixel_error: self.pixel_error,
             },
+        }
+    }
+
+    /// How the GLBs are written: always in GPU order, quantized and compressed as asked.
+    pub fn glb_options(&self) -> curvlod_io::GlbOptions {
+        curvlod_io::GlbOptions {
+            optimize: true,
+            quantize: self.quantize,
+            compress: self.compress,
         }
     }
 

@@ -17,4 +17,4 @@ mod job;
 
 pub use batch::{plan, run, run_one, Row, Status, Summary, Task, MESH_EXTENSIONS, VERSION};
 pub use file::{check_output, level_path, lod_file, lod_model, lod_model_then, LodReport, Stage};
-pub use job::{engine_name, importance, LodJob};
+pub use job::{engine_name, importance, LodJob, MeasureKind};

@@ -67,7 +67,10 @@ pub use convert::scene_of;
 pub use curvlod_mesh::Mesh;
 pub use error::{Error, ErrorKind, Location};
 pub use gltf_decode::{MAX_DECODED_BYTES, MAX_DECODED_RATIO};
-pub use gltf_write::{glb_bytes, glb_bytes_with, write_glb, write_glb_with, GlbOptions, GlbSizes};
+pub use gltf_write::{
+    glb_bytes, glb_bytes_with, write_glb, write_glb_with, GlbOptions, GlbSizes, PositionGrid,
+    NORMAL_BITS, POSITION_BITS, UV_BITS,
+};
 pub use model::{Format, Material, Model, ObjGroup, PlyEncoding};
 pub use obj::write_obj;
 pub use ply::write_ply;

@@ -117,6 +117,11 @@ pub struct LodOptions {
     pub measure: Measure,
     /// How errors become screen-coverage hints. Default: `Coverage::default()`.
     pub coverage: Coverage,
+    /// The levels will be written quantized (`curvlod_io::GlbOptions::quantize`): each is
+    /// measured with its positions snapped to its `PositionGrid`, as a reader will see it, so
+    /// the quantization error is in the reported error (the input level too, then). Default
+    /// `false`.
+    pub quantize: bool,
 }
 
 /// One level of a chain.
@@ -154,6 +159,10 @@ pub struct LevelSummary {
     pub collapse_error: f64,
     /// Screen-coverage threshold.
     pub coverage: f32,
+    /// Bytes of the level's geometry in the written GLB (its accessors' data, compressed
+    /// when compressed); 0 until the writer's caller fills it in.
+    #[serde(default)]
+    pub bytes: usize,
 }
 
 /// A chain of levels, finest first, from one decimation run.
@@ -259,12 +268,17 @@ impl LodChain {
                 // replay would drop unreferenced vertices), and measures zero.
                 let exact = target >= n;
                 let level = if exact { mesh.clone() } else { level };
-                let error = if exact {
+                let error = if exact && !options.quantize {
                     DistanceStats::default()
                 } else {
                     let budget = options.measure.budget(level.triangle_count(), cap);
                     let seeds = costliest_removed(collapses, level.triangle_count(), budget / 4);
-                    Comparison::within(&reference, &level, budget, &seeds)?
+                    let measured = if options.quantize {
+                        &quantized(&level)
+                    } else {
+                        &level
+                    };
+                    Comparison::within(&reference, measured, budget, &seeds)?
                         .distances()
                         .symmetric_relative()
                 };
@@ -304,9 +318,23 @@ impl LodChain {
                 mean: l.error.mean,
                 collapse_error: l.collapse_error,
                 coverage: l.coverage,
+                bytes: 0,
             })
             .collect()
     }
+}
+
+/// `mesh` with its positions snapped to its quantization grid: what a reader of the quantized
+/// GLB gets back.
+fn quantized(mesh: &Mesh) -> Mesh {
+    let mut out = mesh.clone();
+    if let Some(grid) = curvlod_io::PositionGrid::over([mesh]) {
+        out.transform(
+            |p| curvlod_mesh::Vec3::from_array(grid.snap(p.to_array())),
+            |n| n,
+        );
+    }
+    out
 }
 
 /// The input vertices merged (removed and kept) by the `count` costliest collapses of the prefix that leaves

@@ -1,0 +1,48 @@
+//! How far model files stray from an original, as curvlod's metrics measure it: every file is
+//! read as curvlod reads it (glTF node transforms applied, so quantized and compressed GLBs
+//! too), and its scene's surface (the nodes' meshes; `MSFT_lod` levels other than LOD0 are not
+//! in the scene tree) is compared with the original's: symmetric Hausdorff, RMS and mean
+//! distance relative to the original's bounding-box diagonal, the full sample set.
+//!
+//! `cargo run --release --example glb_error -- ORIGINAL FILE...` prints one JSON object per
+//! FILE, one per line. Used by peers/gltfpack_bench.py.
+
+use std::process::ExitCode;
+
+use curvlod_metrics::{Comparison, MetricsOptions};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() < 2 {
+        eprintln!("usage: glb_error ORIGINAL FILE...");
+        return ExitCode::from(2);
+    }
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(args: &[String]) -> anyhow::Result<()> {
+    let original = curvlod_io::read(&args[0])?.mesh;
+    let options = MetricsOptions::default();
+    for file in &args[1..] {
+        let mesh = curvlod_io::read(file)?.mesh;
+        let d = Comparison::new(&original, &mesh, &options)?
+            .distances()
+            .symmetric_relative();
+        let line = serde_json::json!({
+            "file": file,
+            "bytes": std::fs::metadata(file)?.len(),
+            "triangles": mesh.triangle_count(),
+            "hausdorff": d.max,
+            "rms": d.rms,
+            "mean": d.mean,
+        });
+        println!("{line}");
+    }
+    Ok(())
+}
