@@ -245,7 +245,6 @@ impl Binary {
 
     /// A vertex accessor: `data` holds `count` elements of `stride` bytes, each `width`
     /// components of `component` type (padded to the stride).
-    #[allow(clippy::too_many_arguments)]
     fn attribute(
         &mut self,
         data: &[u8],
@@ -529,8 +528,8 @@ fn dequantized(transform: Transform, grid: &PositionGrid) -> Transform {
     }
 }
 
-/// Little-endian bytes of `values` laid out `stride` bytes per element of `width` components
-/// of `size` bytes each (the rest of each element zero).
+/// The bytes of `values` (`bytes` of each component), `width` components per element, each
+/// element padded with zeros to `stride` bytes (glTF aligns vertex elements to 4 bytes).
 fn packed<T: Copy>(
     values: &[T],
     width: usize,
