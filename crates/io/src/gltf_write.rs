@@ -1065,7 +1065,22 @@ mod tests {
         let mesh = curvlod_mesh::Mesh::from_parts(parts).unwrap();
         let material = json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}});
         let mut scene = Scene::from_mesh(&mesh, vec![material]).unwrap();
-        scene.textures.push(crate::scene::Texture::default());
+        // A 1×1 PNG.
+        let png: &[u8] = &[
+            137, 80, 78, 71, 13, 10, 26, 10, 0, 0, 0, 13, 73, 72, 68, 82, 0, 0, 0, 1, 0, 0, 0, 1,
+            8, 6, 0, 0, 0, 31, 21, 196, 137, 0, 0, 0, 13, 73, 68, 65, 84, 120, 218, 99, 252, 207,
+            192, 80, 15, 0, 4, 133, 1, 128, 132, 169, 140, 33, 0, 0, 0, 0, 73, 69, 78, 68, 174, 66,
+            96, 130,
+        ];
+        scene.images.push(crate::scene::Image {
+            name: None,
+            mime_type: "image/png".into(),
+            data: png.to_vec(),
+        });
+        scene.textures.push(crate::scene::Texture {
+            source: Some(0),
+            ..Default::default()
+        });
         let options = GlbOptions {
             optimize: false,
             quantize: true,
