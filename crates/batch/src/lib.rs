@@ -19,4 +19,4 @@ mod job;
 
 pub use batch::{plan, run, run_one, Row, Status, Summary, Task, MESH_EXTENSIONS, VERSION};
 pub use file::{check_output, level_path, lod_file, lod_model, lod_model_then, LodReport};
-pub use job::{engine_name, guidance, seams_name, LodJob};
+pub use job::{engine_name, guidance, seams_name, LodJob, MeasureKind};

@@ -68,11 +68,15 @@ use std::path::Path;
 pub use convert::scene_of;
 pub use curvlod_mesh::Mesh;
 pub use curvlod_scene::{
-    Image, Node, Primitive, Scene, SceneMesh, Texture, Transform, NO_MATERIAL,
+    Image, Node, PositionGrid, Primitive, Scene, SceneMesh, Texture, Transform, NO_MATERIAL,
+    POSITION_BITS,
 };
 pub use error::{Error, ErrorKind, Location};
 pub use gltf_decode::{MAX_DECODED_BYTES, MAX_DECODED_RATIO};
-pub use gltf_write::{glb_bytes, glb_bytes_with, write_glb, write_glb_with, GlbOptions, GlbSizes};
+pub use gltf_write::{
+    glb_bytes, glb_bytes_with, write_glb, write_glb_with, GlbOptions, GlbSizes, NORMAL_BITS,
+    UV_BITS,
+};
 pub use model::{Format, Material, Model, ObjGroup, PlyEncoding};
 pub use obj::write_obj;
 pub use ply::write_ply;
@@ -116,8 +120,12 @@ pub const WRITE_EXTENSIONS: [&str; 3] = ["ply", "obj", "glb"];
 /// [`read`]): `.ply` (with its per-vertex scalars), `.obj` (with `model.materials` in an MTL
 /// file beside it) or `.glb` (one node, with the materials, textures, samplers and images of
 /// `model.scene` when there is one, laid out as `glb` says). Other extensions are refused
-/// with [`ErrorKind::UnsupportedOutput`].
-pub fn write(path: impl AsRef<Path>, model: &Model, glb: &GlbOptions) -> Result<(), Error> {
+/// with [`ErrorKind::UnsupportedOutput`]. Returns what a GLB's bytes went to.
+pub fn write(
+    path: impl AsRef<Path>,
+    model: &Model,
+    glb: &GlbOptions,
+) -> Result<Option<GlbSizes>, Error> {
     let path = path.as_ref();
     let ext = path
         .extension()
@@ -125,8 +133,8 @@ pub fn write(path: impl AsRef<Path>, model: &Model, glb: &GlbOptions) -> Result<
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     match ext.as_str() {
-        "ply" => write_ply(path, &model.mesh),
-        "obj" => write_obj(path, &model.mesh, &model.materials),
+        "ply" => write_ply(path, &model.mesh).map(|_| None),
+        "obj" => write_obj(path, &model.mesh, &model.materials).map(|_| None),
         "glb" => {
             let source = model.scene.clone().unwrap_or_default();
             let mut scene = Scene::from_mesh(&model.mesh, source.materials)
@@ -136,7 +144,7 @@ pub fn write(path: impl AsRef<Path>, model: &Model, glb: &GlbOptions) -> Result<
             scene.images = source.images;
             scene.extensions_used = source.extensions_used;
             scene.extensions_required = source.extensions_required;
-            write_glb_with(path, &scene, glb).map(|_| ())
+            write_glb_with(path, &scene, glb).map(Some)
         }
         _ => Err(Error::new(path, None, ErrorKind::UnsupportedOutput(ext))),
     }

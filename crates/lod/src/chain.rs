@@ -117,6 +117,11 @@ pub struct LodOptions {
     pub measure: Measure,
     /// How errors become screen-coverage hints. Default: `Coverage::default()`.
     pub coverage: Coverage,
+    /// The levels will be written quantized (`curvlod_io::GlbOptions::quantize`): each is
+    /// measured with its positions snapped to its `PositionGrid`, as a reader will see it, so
+    /// the quantization error is in the reported error (the input level too, then). Default
+    /// `false`.
+    pub quantize: bool,
 }
 
 impl LodOptions {
@@ -141,6 +146,12 @@ impl LodOptions {
     /// This value with [`LodOptions::measure`] set to `measure`.
     pub fn with_measure(mut self, measure: Measure) -> Self {
         self.measure = measure;
+        self
+    }
+
+    /// This value with [`LodOptions::quantize`] set to `quantize`.
+    pub fn with_quantize(mut self, quantize: bool) -> Self {
+        self.quantize = quantize;
         self
     }
 
@@ -188,6 +199,10 @@ pub struct LevelSummary {
     pub coverage: f32,
     /// Whether the level's collapses crossed seams (`Seams::Auto` went permissive above it).
     pub permissive: bool,
+    /// Bytes of the level's geometry in the written GLB (its accessors' data, compressed
+    /// when compressed); 0 until the writer's caller fills it in.
+    #[serde(default)]
+    pub bytes: usize,
 }
 
 /// What the chain's decimation run did, for reports and `--json`: why it stopped and, when it
@@ -325,12 +340,17 @@ impl LodChain {
                 // replay would drop unreferenced vertices), and measures zero.
                 let exact = target >= n;
                 let level = if exact { mesh.clone() } else { level };
-                let error = if exact {
+                let error = if exact && !options.quantize {
                     DistanceStats::default()
                 } else {
                     let budget = options.measure.budget(level.triangle_count(), cap);
                     let seeds = costliest_removed(collapses, level.triangle_count(), budget / 4);
-                    Comparison::within(&reference, &level, budget, &seeds)?
+                    let measured = if options.quantize {
+                        &quantized(&level)
+                    } else {
+                        &level
+                    };
+                    Comparison::within(&reference, measured, budget, &seeds)?
                         .distances()
                         .symmetric_relative()
                 };
@@ -374,9 +394,23 @@ impl LodChain {
                     .report
                     .permissive_from
                     .is_some_and(|n| l.mesh.triangle_count() < n),
+                bytes: 0,
             })
             .collect()
     }
+}
+
+/// `mesh` with its positions snapped to its quantization grid: what a reader of the quantized
+/// GLB gets back.
+fn quantized(mesh: &Mesh) -> Mesh {
+    let mut out = mesh.clone();
+    if let Some(grid) = curvlod_scene::PositionGrid::over([mesh]) {
+        out.transform(
+            |p| curvlod_mesh::Vec3::from_array(grid.snap(p.to_array())),
+            |n| n,
+        );
+    }
+    out
 }
 
 /// The input vertices merged (removed and kept) by the `count` costliest collapses of the prefix that leaves

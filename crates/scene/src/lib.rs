@@ -10,6 +10,10 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod quantize;
+
+pub use quantize::{PositionGrid, POSITION_BITS};
+
 use curvlod_mesh::{Mesh, MeshBuilder, MeshError, Vec3};
 use glam::{Mat3, Mat4, Quat};
 use serde_json::Value;

@@ -63,6 +63,13 @@ pub struct Args {
     /// strict until that runs out short of the target.
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
     pub seams: super::SeamsArg,
+    /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
+    /// default precisions: positions 14 bits, normals 8, UVs 12).
+    #[arg(long)]
+    pub quantize: bool,
+    /// With a .glb output: compress the geometry (EXT_meshopt_compression, required).
+    #[arg(long)]
+    pub compress: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -90,11 +97,28 @@ struct Report {
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
+    /// Bytes of the file written (`.glb` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bytes: Option<usize>,
+    /// Largest distance a vertex moved by quantization, relative to the bounding-box diagonal
+    /// (`--quantize` only): the file's geometry is within this of the simplified mesh.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quantization_error: Option<f64>,
 }
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     input::check_not_input(&args.input, &args.output)?;
     check_output(&args.output)?;
+    let is_glb = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    if (args.quantize || args.compress) && !is_glb {
+        bail!(
+            "--quantize and --compress are for .glb outputs; {} is not one",
+            args.output.display()
+        );
+    }
     let model = input::load_surface(&args.input)?;
     let mesh = &model.mesh;
     let started = Instant::now();
@@ -138,12 +162,21 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         mesh: result.mesh,
         ..model
     };
-    curvlod_io::write(
-        &args.output,
-        &written,
-        &GlbOptions::default().with_optimize(true),
-    )?;
-    let report = report(&args, &result.report, curvature_seconds, simplify_seconds);
+    let glb = GlbOptions::default()
+        .with_optimize(true)
+        .with_quantize(args.quantize)
+        .with_compress(args.compress);
+    let sizes = curvlod_io::write(&args.output, &written, &glb)?;
+    let mut report = report(&args, &result.report, curvature_seconds, simplify_seconds);
+    report.bytes = sizes.map(|s| s.total);
+    if args.quantize {
+        let diagonal = written
+            .mesh
+            .bounding_box()
+            .map_or(0.0, |b| b.diagonal() as f64);
+        report.quantization_error = curvlod_io::PositionGrid::over([&written.mesh])
+            .map(|g| g.max_error() as f64 / diagonal.max(f64::MIN_POSITIVE));
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else if !ctx.quiet {
@@ -193,6 +226,8 @@ fn report(
         curvature_weight: args.curvature.curvature_weight,
         curvature_seconds,
         simplify_seconds,
+        bytes: None,
+        quantization_error: None,
     }
 }
 
