@@ -510,20 +510,13 @@ fn write<'py>(
 }
 
 fn write_mesh(path: &Path, mesh: &Mesh) -> anyhow::Result<()> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .unwrap_or_default();
-    match ext.as_str() {
-        "ply" => curvlod_io::write_ply(path, mesh)?,
-        "obj" => curvlod_io::write_obj(path, mesh, &[])?,
-        "glb" => curvlod_io::write_glb(path, &curvlod_io::Scene::from_mesh(mesh, Vec::new())?)?,
-        _ => anyhow::bail!(
-            "cannot write {}: the output must end in .ply, .obj or .glb",
-            path.display()
-        ),
-    }
+    // The format by extension, as `curvlod_io::read` chooses its reader (the model's
+    // `format` only says what a reader read; a writer ignores it).
+    let model = curvlod_io::Model::from_mesh(
+        curvlod_io::Format::Ply(curvlod_io::PlyEncoding::BinaryLittleEndian),
+        mesh.clone(),
+    );
+    curvlod_io::write(path, &model, &curvlod_io::GlbOptions::default())?;
     Ok(())
 }
 
