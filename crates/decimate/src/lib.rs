@@ -364,9 +364,9 @@ pub enum Blocker {
     ErrorBound,
     /// It would remove more triangles than are left above the target.
     Overshoot,
-    /// A seam vertex would leave its seam (the kind rules, [`VertexKind::Seam`]).
+    /// A seam vertex would leave its seam (the kind rules for seam vertices).
     Seam,
-    /// A border vertex would leave its border (the kind rules, [`VertexKind::Border`]).
+    /// A border vertex would leave its border (the kind rules for border vertices).
     Border,
     /// Both ends are locked ([`SimplifyOptions::lock_border`],
     /// [`SimplifyOptions::locked_vertices`]), or the movable end may only land on its own kind.
