@@ -302,15 +302,23 @@ pub struct GlbSizes {
 /// rewritten to the new slots (see [`GlbOptions::optimize`]).
 fn gpu_order(corners: &[u32], wedges: usize) -> (Vec<u32>, Vec<u32>) {
     let cached = meshopt::optimize_vertex_cache(corners, wedges);
-    let remap = meshopt::optimize_vertex_fetch_remap(&cached, wedges);
-    let used = remap.iter().filter(|&&r| r != u32::MAX).count();
-    let mut order = vec![0u32; used];
-    for (old, &new) in remap.iter().enumerate() {
-        if new != u32::MAX {
-            order[new as usize] = old as u32;
-        }
-    }
-    let indices = cached.iter().map(|&c| remap[c as usize]).collect();
+    // Fetch order: each wedge gets the next slot the first time a corner uses it, so the
+    // vertex buffer is read front to back. This is what `meshopt_optimizeVertexFetchRemap`
+    // computes, done here because meshopt 0.7's wrapper truncates its remap table to the
+    // used count, which loses the slots of wedges past that count when some are unused.
+    let mut remap = vec![u32::MAX; wedges];
+    let mut order = Vec::with_capacity(wedges);
+    let indices = cached
+        .iter()
+        .map(|&c| {
+            let slot = &mut remap[c as usize];
+            if *slot == u32::MAX {
+                *slot = order.len() as u32;
+                order.push(c);
+            }
+            *slot
+        })
+        .collect();
     (order, indices)
 }
 
@@ -883,6 +891,32 @@ mod tests {
             acmr(&optimized),
             acmr(&corners)
         );
+    }
+
+    #[test]
+    fn the_gpu_order_drops_unused_wedges_wherever_they_are() {
+        // Wedges 0, 2 and 5 of 7 are used by no corner (a simplified level can leave such
+        // wedges behind): the order keeps the four used ones and the corners point at them.
+        let corners = [6u32, 1, 3, 3, 1, 4];
+        let (order, indices) = gpu_order(&corners, 7);
+        assert_eq!(order.len(), 4);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, [1, 3, 4, 6]);
+        let back: Vec<u32> = indices.iter().map(|&i| order[i as usize]).collect();
+        // The same triangles (the cache order may rotate or reorder them).
+        let tris = |c: &[u32]| {
+            let mut t: Vec<[u32; 3]> = c
+                .chunks(3)
+                .map(|t| {
+                    let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+                    [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+                })
+                .collect();
+            t.sort_unstable();
+            t
+        };
+        assert_eq!(tris(&back), tris(&corners));
     }
 
     /// The largest distance from a position of `a` to the nearest position of `b`.
