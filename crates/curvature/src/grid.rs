@@ -35,8 +35,11 @@ const MAX_ROWS: u64 = 1 << 22;
 pub(crate) struct BallGrid {
     /// Lattice steps per cell, log2.
     q_bits: u32,
-    /// The ball radius in lattice steps.
+    /// The query radius in lattice steps: the ball's, clamped to the lattice (see
+    /// [`BallGrid::new`]).
     radius: f64,
+    /// The ball's true radius in lattice steps, the R of the normalized error.
+    error_radius: f64,
     /// Lattice steps per row side, log2.
     shift: u32,
     /// Rows per axis.
@@ -125,6 +128,13 @@ impl BallGrid {
     /// The grid of `level`'s points for a ball of `radius_cells` cells (R/h).
     pub fn new(level: &Level, radius_cells: f64) -> BallGrid {
         let cells = 1u64 << level.depth;
+        // Every point and every vertex lies in the lattice's cube, so a ball wider than its
+        // diagonal takes every point whatever its radius: the queries use the radius clamped
+        // there (the terms of GF keep the true R). Otherwise the bounds below would let a
+        // ball so wide reach the padding (SENTINEL) and overflow the integer sums.
+        let diagonal = 3f64.sqrt() * cells as f64 + 2.0;
+        let true_cells = radius_cells;
+        let radius_cells = radius_cells.min(diagonal);
         // Rows about R/4 wide: the rows a ball reaches then hold about 1.3× the points inside
         // it, at the price of some 100 row look-ups per query (cheap: most are empty).
         // Never coarser than the whole grid (a ball far wider than the model).
@@ -189,6 +199,7 @@ impl BallGrid {
         BallGrid {
             q_bits,
             radius: radius_cells * step,
+            error_radius: true_cells * step,
             shift,
             rows,
             starts,
@@ -196,7 +207,7 @@ impl BallGrid {
             ys,
             zs,
             abs_scale: 2f64.powi(k),
-            radius_cells,
+            radius_cells: true_cells,
         }
     }
 
@@ -486,7 +497,7 @@ impl BallGrid {
             portable::abs_sum(&points, &s.chords, v, r2, plane_terms)
         } / self.abs_scale;
         // Points count cells; the distances are in lattice steps.
-        Sample::measured(count, p, n, abs_sum, self.radius_cells, self.radius)
+        Sample::measured(count, p, n, abs_sum, self.radius_cells, self.error_radius)
     }
 }
 

@@ -141,10 +141,10 @@ fn an_impossible_budget_is_a_clear_error() {
 
 /// A fuzz find (fuzz/regressions/curvature/crash-0ab60a81…): a model whose area underflows f32
 /// (sides of 1e-20), far smaller than its balls (radius 1 in model units), with a tiny
-/// `cells_per_radius` and a budget, once shifted a row index by more than 63 bits. Every value
-/// must be defined or NaN, and nothing may panic.
+/// `cells_per_radius` and a budget, once shifted a row index by more than 63 bits, and then
+/// overflowed the AVX2 kernels' integer sums (a ball that wide reached the padding). Every
+/// value must be defined or NaN, and nothing may panic.
 #[test]
-#[ignore = "open: fuzz/findings/README.md (the AVX2 sums overflow when a ball is wider than the lattice)"]
 fn a_ball_far_wider_than_a_degenerate_model_is_measured() {
     let mesh = curvlod_mesh::Mesh::from_triangles(
         vec![
