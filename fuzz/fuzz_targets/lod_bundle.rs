@@ -25,13 +25,12 @@ fuzz_target!(|data: &[u8]| {
     })() else {
         return;
     };
-    let options = LodOptions::default()
-.with_levels(levels)
-.with_// Few samples(the target is about robustness)
-.with_not the error values.
-        metrics(MetricsOptions::default()
-.with_samples(500)
-.with_edge_samples(500));
+    // Few samples: the target is about robustness, not the error values.
+    let options = LodOptions::default().with_levels(levels).with_metrics(
+        MetricsOptions::default()
+            .with_samples(500)
+            .with_edge_samples(500),
+    );
     let Ok(out) = bundle::<LodError>(&scene, &options, &mut |_, _| Ok(None), &|_| {})
     else {
         return;

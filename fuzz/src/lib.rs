@@ -9,7 +9,9 @@
 use std::path::Path;
 
 use arbitrary::{Arbitrary, Result, Unstructured};
-use curvlod_decimate::{AttributeWeights, Engine, SimplifyOptions, Target};
+use curvlod_decimate::{
+    AttributeWeights, Engine, Guidance, GuidanceForm, Seams, SimplifyOptions, Target,
+};
 use curvlod_mesh::{Mesh, MeshBuilder, Vec2, Vec3, Vec4, Weld};
 
 /// Reads `data` as the file `name` (its extension picks the reader). A successful read must
@@ -137,34 +139,59 @@ pub fn simplify_options(u: &mut Unstructured, mesh: &Mesh) -> Result<SimplifyOpt
             .map(|_| any_f32(u))
             .collect::<Result<_>>()?,
     };
-    Ok(SimplifyOptions {
-        target,
-        max_error: if bool::arbitrary(u)? {
-            Some(mostly(u, 0.0, 0.2)?)
-        } else {
-            None
-        },
-        boundary_weight: mostly(u, 0.0, 100.0)?,
-        lock_border: bool::arbitrary(u)?,
-        locked_vertices: (0..u.int_in_range(0..=4u8)?)
-            .map(|_| u.int_in_range(0..=positions as u32))
-            .collect::<Result<_>>()?,
-        attributes: bool::arbitrary(u)?,
-        attribute_weights: AttributeWeights {
-            normal: mostly(u, 0.0, 10.0)?,
-            uv: mostly(u, 0.0, 10.0)?,
-            color: mostly(u, 0.0, 10.0)?,
-        },
-        max_normal_change_degrees: mostly(u, 0.0, 180.0)?,
-        min_quality: mostly(u, 0.0, 1.0)?,
-        curvature_weight: mostly(u, 0.0, 20.0)?,
-        importance,
-        engine: if bool::arbitrary(u)? {
-            Engine::Passes
-        } else {
-            Engine::Greedy
-        },
-    })
+    let max_error = if bool::arbitrary(u)? {
+        Some(mostly(u, 0.0, 0.2)?)
+    } else {
+        None
+    };
+    let boundary_weight = mostly(u, 0.0, 100.0)?;
+    let lock_border = bool::arbitrary(u)?;
+    let locked_vertices = (0..u.int_in_range(0..=4u8)?)
+        .map(|_| u.int_in_range(0..=positions as u32))
+        .collect::<Result<_>>()?;
+    let attributes = bool::arbitrary(u)?;
+    let attribute_weights = AttributeWeights::default()
+        .with_normal(mostly(u, 0.0, 10.0)?)
+        .with_uv(mostly(u, 0.0, 10.0)?)
+        .with_color(mostly(u, 0.0, 10.0)?);
+    let max_normal_change_degrees = mostly(u, 0.0, 180.0)?;
+    let min_quality = mostly(u, 0.0, 1.0)?;
+    let weight = mostly(u, 0.0, 20.0)?;
+    // No guidance, or a weight with the importance drawn above (whatever its length) and any
+    // form.
+    let guidance = if bool::arbitrary(u)? {
+        let form = match u.int_in_range(0..=2u8)? {
+            0 => GuidanceForm::Cost,
+            1 => GuidanceForm::Quadric,
+            _ => GuidanceForm::Placement,
+        };
+        Some(Guidance::new(weight, importance).with_form(form))
+    } else {
+        None
+    };
+    let engine = if bool::arbitrary(u)? {
+        Engine::Passes
+    } else {
+        Engine::Greedy
+    };
+    let seams = match u.int_in_range(0..=2u8)? {
+        0 => Seams::Strict,
+        1 => Seams::Permissive,
+        _ => Seams::Auto,
+    };
+    Ok(SimplifyOptions::default()
+        .with_target(target)
+        .with_max_error(max_error)
+        .with_boundary_weight(boundary_weight)
+        .with_lock_border(lock_border)
+        .with_locked_vertices(locked_vertices)
+        .with_attributes(attributes)
+        .with_attribute_weights(attribute_weights)
+        .with_max_normal_change_degrees(max_normal_change_degrees)
+        .with_min_quality(min_quality)
+        .with_guidance(guidance)
+        .with_engine(engine)
+        .with_seams(seams))
 }
 
 /// Arbitrary curvature radii and options: radii and weights out of range included; the octree
@@ -177,34 +204,42 @@ pub fn curvature_options(
     let radii = (0..u.int_in_range(0..=3u8)?)
         .map(|_| Ok(f64::from(mostly(u, 0.02, 1.5)?)))
         .collect::<Result<_>>()?;
-    let options = ControlSphereOptions {
-        w1: f64::from(mostly(u, 0.0, 2.0)?),
-        w2: f64::from(mostly(u, 0.0, 2.0)?),
-        points: if bool::arbitrary(u)? {
-            PointPlacement::Surface
-        } else {
-            PointPlacement::Centers
-        },
-        depth: if u.ratio(1u8, 4u8)? {
-            Some(u.int_in_range(0..=max_depth + 1)?)
-        } else {
-            None
-        },
-        cells_per_radius: f64::from(mostly(u, 1.0, 12.0)?),
-        fit: match u.int_in_range(0..=2u8)? {
-            0 => PlaneFit::Centroid,
-            1 => PlaneFit::ThroughVertex,
-            _ => PlaneFit::NormalEquations,
-        },
-        exact: u.ratio(1u8, 4u8)?,
-        absolute: u.ratio(1u8, 8u8)?,
-        // Mostly the default budget; sometimes a small one, to reach the coarsening.
-        max_voxels: if !u.is_empty() && u.ratio(1u8, 4u8)? {
-            Some(u64::from(u.int_in_range(1..=100_000u32)?))
-        } else {
-            None
-        },
+    let w1 = f64::from(mostly(u, 0.0, 2.0)?);
+    let w2 = f64::from(mostly(u, 0.0, 2.0)?);
+    let points = if bool::arbitrary(u)? {
+        PointPlacement::Surface
+    } else {
+        PointPlacement::Centers
     };
+    let depth = if u.ratio(1u8, 4u8)? {
+        Some(u.int_in_range(0..=max_depth + 1)?)
+    } else {
+        None
+    };
+    let cells_per_radius = f64::from(mostly(u, 1.0, 12.0)?);
+    let fit = match u.int_in_range(0..=2u8)? {
+        0 => PlaneFit::Centroid,
+        1 => PlaneFit::ThroughVertex,
+        _ => PlaneFit::NormalEquations,
+    };
+    let exact = u.ratio(1u8, 4u8)?;
+    let absolute = u.ratio(1u8, 8u8)?;
+    // Mostly the default budget; sometimes a small one, to reach the coarsening.
+    let max_voxels = if !u.is_empty() && u.ratio(1u8, 4u8)? {
+        Some(u64::from(u.int_in_range(1..=100_000u32)?))
+    } else {
+        None
+    };
+    let options = ControlSphereOptions::default()
+        .with_w1(w1)
+        .with_w2(w2)
+        .with_points(points)
+        .with_depth(depth)
+        .with_cells_per_radius(cells_per_radius)
+        .with_fit(fit)
+        .with_exact(exact)
+        .with_absolute(absolute)
+        .with_max_voxels(max_voxels);
     Ok((radii, options))
 }
 

@@ -32,6 +32,11 @@ pub struct LodJob {
     pub radius: Vec<f64>,
     /// Radii in model units.
     pub absolute: bool,
+    /// Cells per radius of the curvature's lattice; `None` is the paper's (10). The guided
+    /// preset uses 5 (`curvlod_curvature::ImportanceOptions::guided`). Absent in the records
+    /// made before it existed.
+    #[serde(default)]
+    pub cells_per_radius: Option<f64>,
     /// Also write each level as its own GLB, `OUT_LOD<k>.glb`.
     pub split: bool,
     /// Viewport size in pixels for the screen-coverage hints.
@@ -75,6 +80,7 @@ impl Default for LodJob {
             seams: Seams::Auto,
             radius: vec![0.02, 0.05, 0.1],
             absolute: false,
+            cells_per_radius: None,
             split: false,
             resolution: 1080.0,
             pixel_error: 1.0,
@@ -119,7 +125,26 @@ impl LodJob {
     /// The decimator's guidance for `mesh` under these options: `None` when λ is 0 (plain
     /// quadric error needs no curvature).
     pub fn guidance(&self, mesh: &Mesh) -> anyhow::Result<Option<Guidance>> {
-        guidance(mesh, self.curvature_weight, &self.radius, self.absolute)
+        guidance_with(
+            mesh,
+            self.curvature_weight,
+            ImportanceOptions::default()
+                .with_radii(self.radius.clone())
+                .with_absolute(self.absolute)
+                .with_cells_per_radius(self.cells_per_radius),
+        )
+    }
+
+    /// These options with the guided preset (`--guided`): λ
+    /// [`curvlod_curvature::GUIDED_WEIGHT`] on the cost, the importance of
+    /// [`ImportanceOptions::guided`].
+    pub fn guided(mut self) -> LodJob {
+        let preset = ImportanceOptions::guided();
+        self.curvature_weight = curvlod_curvature::GUIDED_WEIGHT;
+        self.radius = preset.radii;
+        self.absolute = preset.absolute;
+        self.cells_per_radius = preset.cells_per_radius;
+        self
     }
 
     /// How the GLBs are written: always in GPU order, quantized and compressed as asked.
@@ -140,14 +165,26 @@ pub fn guidance(
     radius: &[f64],
     absolute: bool,
 ) -> anyhow::Result<Option<Guidance>> {
+    guidance_with(
+        mesh,
+        curvature_weight,
+        ImportanceOptions::default()
+            .with_radii(radius.to_vec())
+            .with_absolute(absolute),
+    )
+}
+
+/// [`guidance`] with the importance's options whole.
+fn guidance_with(
+    mesh: &Mesh,
+    curvature_weight: f32,
+    options: ImportanceOptions,
+) -> anyhow::Result<Option<Guidance>> {
     // Only 0 means plain: a negative or non-finite weight goes on to the decimator, which
     // refuses it by name.
     if curvature_weight == 0.0 {
         return Ok(None);
     }
-    let mut options = ImportanceOptions::default();
-    options.radii = radius.to_vec();
-    options.absolute = absolute;
     let (importance, _) =
         curvlod_curvature::importance(mesh, &options).context("cannot compute the curvature")?;
     Ok(Some(Guidance::new(curvature_weight, importance)))

@@ -209,3 +209,116 @@ fn a_mesh_of_degenerate_triangles_only_is_refused_alike_by_every_command() {
     let o = curvlod(&["info", input, "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn the_guided_preset_runs_on_simplify_lod_and_compare_and_refuses_its_own_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("blob.ply");
+    let o = curvlod(&[
+        "simplify",
+        "builtin:blob",
+        "-o",
+        out.to_str().unwrap(),
+        "--triangles",
+        "2000",
+        "--guided",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["triangles"], 2000, "{report}");
+    assert_eq!(report["curvature_weight"], 4.0, "{report}");
+    let glb = dir.path().join("blob.glb");
+    let o = curvlod(&[
+        "lod",
+        "builtin:blob",
+        "-o",
+        glb.to_str().unwrap(),
+        "--ratios",
+        "1,0.25",
+        "--guided",
+        "--samples",
+        "2000",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cmp = dir.path().join("cmp");
+    let o = curvlod(&[
+        "compare",
+        "builtin:blob",
+        "--ratio",
+        "0.1",
+        "--guided",
+        "--samples",
+        "2000",
+        "--screen-resolution",
+        "32",
+        "--out",
+        cmp.to_str().unwrap(),
+        "--json",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The preset's λ, radius and lattice, as the report states them.
+    assert_eq!(report["curvature_weight"], 4.0, "{report}");
+    assert_eq!(report["radii"], serde_json::json!([0.05]), "{report}");
+    let guidance = report["guidance"].as_str().unwrap();
+    assert!(guidance.starts_with("cost"), "{guidance}");
+    assert!(guidance.contains("5 cells per radius"), "{guidance}");
+    let methods: Vec<&str> = report["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(methods, ["curvlod-plain", "curvlod-curvature"]);
+    // The preset is its own λ and radii: given with them, it is a usage error.
+    for extra in [["--curvature-weight", "2"], ["--radius", "0.1"]] {
+        let mut args = vec![
+            "simplify",
+            "builtin:blob",
+            "-o",
+            out.to_str().unwrap(),
+            "--triangles",
+            "2000",
+            "--guided",
+        ];
+        args.extend(extra);
+        assert_eq!(curvlod(&args).status.code(), Some(2), "{extra:?}");
+    }
+}
+
+#[test]
+fn guidance_options_out_of_range_or_out_of_place_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("blob.ply");
+    let o = curvlod(&[
+        "simplify",
+        "builtin:blob",
+        "-o",
+        out.to_str().unwrap(),
+        "--ratio",
+        "0.5",
+        "--curvature-weight",
+        "1",
+        "--lock-curved",
+        "200",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--lock-curved"), "{}", stderr(&o));
+    let glb = dir.path().join("blob.glb");
+    let o = curvlod(&[
+        "lod",
+        "builtin:blob",
+        "-o",
+        glb.to_str().unwrap(),
+        "--curvature-weight",
+        "1",
+        "--guidance",
+        "quadric",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--guidance"), "{}", stderr(&o));
+    assert!(!glb.exists());
+}

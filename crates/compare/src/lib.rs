@@ -19,8 +19,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context as _};
-use curvlod_curvature::ImportanceOptions;
-use curvlod_decimate::{simplify, Engine, Guidance, SimplifyOptions, Target};
+use curvlod_curvature::{Combine, ImportanceOptions};
+use curvlod_decimate::{
+    most_important, rank_normalized, simplify, Engine, Guidance, GuidanceForm, SimplifyOptions,
+    Target,
+};
 use curvlod_mesh::{Mesh, Progress};
 use curvlod_metrics::screen::{ScreenFidelity, ScreenOptions, ScreenReference};
 use curvlod_metrics::{Comparison as Measured, MetricsOptions};
@@ -40,6 +43,14 @@ pub struct CompareOptions {
     /// How the importance comes from the curvature (radii, budget). Default
     /// [`ImportanceOptions::default`].
     pub importance: ImportanceOptions,
+    /// Where the importance enters the guided run. Default [`GuidanceForm::Cost`].
+    pub form: GuidanceForm,
+    /// Rank-normalize the importance before the guided run ([`rank_normalized`]). Default
+    /// `false`.
+    pub rank_importance: bool,
+    /// Lock this fraction (in [0, 1]) of the most important positions in the guided run
+    /// ([`most_important`]). Default `None`.
+    pub lock_important: Option<f32>,
     /// The collapse engine of curvlod's runs. Default [`Engine::default`].
     pub engine: Engine,
     /// Run the Python peers too. Default `None`.
@@ -73,6 +84,47 @@ impl CompareOptions {
     pub fn with_importance(mut self, importance: ImportanceOptions) -> Self {
         self.importance = importance;
         self
+    }
+
+    /// This value with [`CompareOptions::form`] set to `form`.
+    pub fn with_form(mut self, form: GuidanceForm) -> Self {
+        self.form = form;
+        self
+    }
+
+    /// This value with [`CompareOptions::rank_importance`] set to `rank_importance`.
+    pub fn with_rank_importance(mut self, rank_importance: bool) -> Self {
+        self.rank_importance = rank_importance;
+        self
+    }
+
+    /// This value with [`CompareOptions::lock_important`] set to `lock_important`.
+    pub fn with_lock_important(mut self, lock_important: Option<f32>) -> Self {
+        self.lock_important = lock_important;
+        self
+    }
+
+    /// The guided run's guidance in words, for reports: the form, how the scales combine,
+    /// and what else is set.
+    pub fn describe_guidance(&self) -> String {
+        let mut out = format!(
+            "{}, combine {}",
+            self.form.name(),
+            match self.importance.combine {
+                Combine::Max => "max",
+                Combine::Mean => "mean",
+            }
+        );
+        if let Some(c) = self.importance.cells_per_radius {
+            out.push_str(&format!(", {c} cells per radius"));
+        }
+        if self.rank_importance {
+            out.push_str(", rank-normalized");
+        }
+        if let Some(k) = self.lock_important {
+            out.push_str(&format!(", most curved {} % locked", k * 100.0));
+        }
+        out
     }
 
     /// This value with [`CompareOptions::engine`] set to `engine`.
@@ -118,6 +170,9 @@ impl Default for CompareOptions {
             ratios: vec![0.5, 0.1, 0.02],
             curvature_weight: DEFAULT_CURVATURE_WEIGHT,
             importance: ImportanceOptions::default(),
+            form: GuidanceForm::Cost,
+            rank_importance: false,
+            lock_important: None,
             engine: Engine::default(),
             peers: None,
             metrics: MetricsOptions::default(),
@@ -151,6 +206,8 @@ pub struct Report {
     pub diagonal: f64,
     /// λ of the guided run.
     pub curvature_weight: f32,
+    /// The form of guidance of the guided run ([`CompareOptions::describe_guidance`]).
+    pub guidance: String,
     /// The collapse engine of curvlod's runs (`passes` or `greedy`).
     #[serde(serialize_with = "engine_name")]
     pub engine: Engine,
@@ -262,10 +319,13 @@ pub fn run_saying(
     step("curvature", done, total, 0);
     let start = Instant::now();
     let (importance, curvature_warning) = if guided {
-        let made = curvlod_curvature::importance(&mesh, &options.importance)
+        let (mut importance, warning) = curvlod_curvature::importance(&mesh, &options.importance)
             .context("cannot compute the curvature")?;
+        if options.rank_importance {
+            importance = rank_normalized(&importance);
+        }
         done += 1;
-        made
+        (importance, warning)
     } else {
         (Vec::new(), None)
     };
@@ -283,7 +343,11 @@ pub fn run_saying(
             o.attributes = false;
             o.engine = options.engine;
             if lambda > 0.0 {
-                o.guidance = Some(Guidance::new(lambda, importance.clone()));
+                if let Some(k) = options.lock_important {
+                    o.locked_vertices = most_important(&importance, k);
+                }
+                o.guidance =
+                    Some(Guidance::new(lambda, importance.clone()).with_form(options.form));
             }
             let start = Instant::now();
             let simplified = simplify(&mesh, &o)?;
@@ -363,6 +427,7 @@ pub fn run_saying(
         triangles: mesh.triangle_count(),
         diagonal,
         curvature_weight: options.curvature_weight,
+        guidance: options.describe_guidance(),
         engine: options.engine,
         radii: options.importance.radii.clone(),
         absolute: options.importance.absolute,
@@ -442,6 +507,11 @@ fn check(options: &CompareOptions) -> anyhow::Result<()> {
             options.curvature_weight
         );
     }
+    if let Some(k) = options.lock_important {
+        if !(0.0..=1.0).contains(&k) {
+            bail!("the share of positions to lock, {k}, is outside [0, 1]");
+        }
+    }
     if options.screen_resolution > 1024 {
         bail!(
             "the screen resolution {} is too large (at most 1024)",
@@ -508,9 +578,10 @@ pub fn markdown(report: &Report) -> String {
         report.input, report.vertices, report.triangles, report.diagonal
     );
     out.push_str(&format!(
-        "Curvature-guided: λ = {}, control-sphere radii {:?} ({}), importance = the largest \
-         scaled curvature over the radii; curvature field {:.3} s (in the guided seconds).\n\n",
+        "Curvature-guided: λ = {}, guidance {}, control-sphere radii {:?} ({}); curvature \
+         field {:.3} s (in the guided seconds).\n\n",
         report.curvature_weight,
+        report.guidance,
         report.radii,
         if report.absolute {
             "model units"

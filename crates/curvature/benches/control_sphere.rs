@@ -40,6 +40,24 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.finish();
+    // The fields the guidance study measured on a lattice of 5 cells per radius: three radii,
+    // and the `--guided` preset's one radius (ImportanceOptions::guided).
+    let mut group = c.benchmark_group("control_sphere_guidance");
+    group.sample_size(10);
+    let (name, path) = MESHES[0];
+    if Path::new(path).exists() {
+        let mesh = curvlod_io::read(path).expect("the shared meshes read").mesh;
+        let coarse = ControlSphereOptions::default().with_cells_per_radius(5.0);
+        group.bench_function(format!("{name}_3_radii_5_cells"), |b| {
+            b.iter(|| control_sphere(&mesh, &RADII, &coarse).unwrap())
+        });
+        group.bench_function(format!("{name}_r0.05_5_cells"), |b| {
+            b.iter(|| control_sphere(&mesh, &[0.05], &coarse).unwrap())
+        });
+    } else {
+        eprintln!("skipping {name}: {path} is not here");
+    }
+    group.finish();
     let mut group = c.benchmark_group("control_sphere_bounded");
     group.sample_size(10);
     let soup = "/work/shared/meshes/trimesh/models/soup.stl";

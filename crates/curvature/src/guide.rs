@@ -19,6 +19,9 @@ pub struct ImportanceOptions {
     pub max_voxels: Option<u64>,
     /// How the scales combine. Default [`Combine::Max`].
     pub combine: Combine,
+    /// Cells per radius of the lattice (see [`ControlSphereOptions::cells_per_radius`]);
+    /// fewer make the field cheaper and coarser. Default `None`: the paper's 10.
+    pub cells_per_radius: Option<f64>,
 }
 
 impl ImportanceOptions {
@@ -45,7 +48,27 @@ impl ImportanceOptions {
         self.combine = combine;
         self
     }
+
+    /// This value with [`ImportanceOptions::cells_per_radius`] set to `cells_per_radius`.
+    pub fn with_cells_per_radius(mut self, cells_per_radius: Option<f64>) -> Self {
+        self.cells_per_radius = cells_per_radius;
+        self
+    }
+
+    /// The importance of the guided preset (`--guided`): one radius, 0.05 of the longest
+    /// side, on a lattice of 5 cells per radius, about a third of the default three-radius
+    /// field's time. With [`GUIDED_WEIGHT`] on the cost it was the best guidance the study of
+    /// BENCHMARKS.md "Curvature-guided vs plain" found, and it still misses that study's goal
+    /// (it beats plain on screen in 62 % of the scan cases, not 70 %).
+    pub fn guided() -> Self {
+        ImportanceOptions::default()
+            .with_radii(vec![0.05])
+            .with_cells_per_radius(Some(5.0))
+    }
 }
+
+/// λ of the guided preset (with [`ImportanceOptions::guided`]; the cost form).
+pub const GUIDED_WEIGHT: f32 = 4.0;
 
 impl Default for ImportanceOptions {
     fn default() -> Self {
@@ -54,6 +77,7 @@ impl Default for ImportanceOptions {
             absolute: false,
             max_voxels: None,
             combine: Combine::Max,
+            cells_per_radius: None,
         }
     }
 }
@@ -65,9 +89,12 @@ pub fn importance(
     mesh: &Mesh,
     options: &ImportanceOptions,
 ) -> Result<(Vec<f32>, Option<String>), CurvatureError> {
-    let o = ControlSphereOptions::default()
+    let mut o = ControlSphereOptions::default()
         .with_absolute(options.absolute)
         .with_max_voxels(options.max_voxels);
+    if let Some(c) = options.cells_per_radius {
+        o = o.with_cells_per_radius(c);
+    }
     let field = control_sphere(mesh, &options.radii, &o)?;
     Ok((field.importance(options.combine), field.warning()))
 }

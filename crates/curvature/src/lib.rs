@@ -68,7 +68,7 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 pub use fit::PlaneFit;
-pub use guide::{importance, vertex_colors, ImportanceOptions};
+pub use guide::{importance, vertex_colors, ImportanceOptions, GUIDED_WEIGHT};
 pub use voxel::PointPlacement;
 
 use exact::ExactSurface;

@@ -11,6 +11,7 @@ use crate::kinds::{EdgeKind, VertexKind, CAN_COLLAPSE, REQUIRED_EDGE};
 use crate::quadric::reduced_attribute_quadric;
 use crate::queue::cost_bits;
 use crate::state::State;
+use crate::{GuidanceForm, PLACEMENT_MARGIN};
 
 /// The key of an edge that has no allowed collapse (or was refused). Above every
 /// [`cost_bits`] value.
@@ -237,7 +238,9 @@ impl State<'_> {
             }
         }
         let (pk, pr) = (self.pos[keep as usize], self.pos[remove as usize]);
-        let (p, at, cost) = if ab && ba {
+        let (p, at, cost) = if let Some((p, at)) = self.placed_by_importance(a, b, ab && ba) {
+            (p, at, full.eval(p))
+        } else if ab && ba {
             let mid = 0.5 * (pk + pr);
             let reach = MAX_PLACEMENT_REACH * MAX_PLACEMENT_REACH * (pk - pr).length_squared();
             match full.minimizer() {
@@ -258,7 +261,7 @@ impl State<'_> {
         // Without attributes, `full` is `geometric` and `cost` its value at `p` already.
         let geometric_cost = if npairs == 0 { cost } else { geometric.eval(p) };
         let cost = cost + TIE_BREAK * geometric.weight() * (pk - pr).length_squared();
-        let priority = if self.lambda > 0.0 {
+        let priority = if self.lambda > 0.0 && self.guidance != GuidanceForm::Quadric {
             let w = self.importance[a as usize].max(self.importance[b as usize]) as f64;
             cost * (1.0 + self.lambda * w)
         } else {
@@ -284,6 +287,26 @@ impl State<'_> {
 }
 
 impl State<'_> {
+    /// Under [`GuidanceForm::Placement`], when either end may go (`free`) and one end is more
+    /// important than the other by [`PLACEMENT_MARGIN`]: that end's position, kept.
+    fn placed_by_importance(&self, a: u32, b: u32, free: bool) -> Option<(DVec3, At)> {
+        if !free || self.guidance != GuidanceForm::Placement || self.lambda <= 0.0 {
+            return None;
+        }
+        let (wa, wb) = (self.importance[a as usize], self.importance[b as usize]);
+        if (wa - wb).abs() < PLACEMENT_MARGIN {
+            return None;
+        }
+        // With both directions allowed, the larger index goes and the smaller one stays.
+        let important = if wa > wb { a } else { b };
+        let at = if important == a.min(b) {
+            At::Keep
+        } else {
+            At::Remove
+        };
+        Some((self.pos[important as usize], at))
+    }
+
     /// The key of edge `(a, b)`, given [`State::edge_faces`]`(a, b)`: its best collapse's cost
     /// bits, or [`NO_EDGE`]. The edge is always evaluated from its smaller end, so the key does
     /// not depend on which end asks.

@@ -15,9 +15,9 @@
 //!   (Arseny Kapoulkine): see `kinds.rs`.
 //!
 //! Curvature enters as plain numbers: [`SimplifyOptions::guidance`] holds a [`Guidance`], an
-//! importance `w ≥ 0` per position and a weight λ, and every collapse cost becomes
-//! `cost · (1 + λ·w)`. This crate does not depend on the curvature crate; any per-vertex
-//! importance can drive it.
+//! importance `w ≥ 0` per position and a weight λ; by default every collapse cost becomes
+//! `cost · (1 + λ·w)`, and [`GuidanceForm`] has the other forms the guidance study measured.
+//! This crate does not depend on the curvature crate; any per-vertex importance can drive it.
 //!
 //! Every run returns what it did ([`SimplifyReport`]) and the sequence of collapses
 //! ([`CollapseRecord`]), from which any coarser level can be rebuilt without simplifying again.
@@ -43,6 +43,7 @@ mod candidate;
 mod collapse;
 mod engine;
 mod greedy;
+mod guidance;
 mod kinds;
 mod passes;
 mod quadric;
@@ -53,6 +54,7 @@ mod state;
 mod validity;
 
 pub use curvlod_mesh::Progress;
+pub use guidance::{most_important, rank_normalized, GuidanceForm, PLACEMENT_MARGIN};
 pub use record::{Collapse, CollapseRecord};
 
 use curvlod_mesh::{Mesh, MeshError};
@@ -181,9 +183,10 @@ impl Default for AttributeWeights {
     }
 }
 
-/// Per-position importance and its weight: every collapse costs `cost · (1 + weight · w)`,
-/// `w` the larger importance of the edge's two ends. One value, so that the weight and the
-/// data it weighs cannot disagree.
+/// Per-position importance and its weight: by default every collapse costs
+/// `cost · (1 + weight · w)`, `w` the larger importance of the edge's two ends
+/// ([`GuidanceForm`] has the other forms). One value, so that the weight and the data it
+/// weighs cannot disagree.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub struct Guidance {
@@ -192,12 +195,24 @@ pub struct Guidance {
     /// One importance `w ≥ 0` per position of the mesh (for example from
     /// `curvlod_curvature::importance`).
     pub importance: Vec<f32>,
+    /// Where the importance enters. Default [`GuidanceForm::Cost`].
+    pub form: GuidanceForm,
 }
 
 impl Guidance {
-    /// Importance `importance` (one per position) at weight `weight`.
+    /// Importance `importance` (one per position) at weight `weight`, on the cost.
     pub fn new(weight: f32, importance: Vec<f32>) -> Guidance {
-        Guidance { weight, importance }
+        Guidance {
+            weight,
+            importance,
+            form: GuidanceForm::default(),
+        }
+    }
+
+    /// This value with [`Guidance::form`] set to `form`.
+    pub fn with_form(mut self, form: GuidanceForm) -> Self {
+        self.form = form;
+        self
     }
 }
 

@@ -83,6 +83,20 @@ impl Quadric {
         self.w += o.w;
     }
 
+    /// `self` times `s` (its weight included, so that `Q(p) / w` stays a mean squared
+    /// distance).
+    pub(crate) fn scaled(mut self, s: f64) -> Quadric {
+        for a in &mut self.a {
+            *a *= s;
+        }
+        for b in &mut self.b {
+            *b *= s;
+        }
+        self.c *= s;
+        self.w *= s;
+        self
+    }
+
     /// `self + o`.
     pub(crate) fn sum(mut self, o: &Quadric) -> Quadric {
         self.add(o);

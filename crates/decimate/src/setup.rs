@@ -14,14 +14,23 @@ use crate::quadric::{
 };
 use crate::state::{AttributeState, State};
 use crate::validity::cross;
-use crate::SimplifyOptions;
+use crate::{GuidanceForm, SimplifyOptions};
 
 impl State<'_> {
-    /// Every vertex's quadric (in parallel, see [`State::vertex_quadric`]).
+    /// Every vertex's quadric (in parallel, see [`State::vertex_quadric`]), scaled by
+    /// `1 + λ·w` under [`GuidanceForm::Quadric`].
     pub(crate) fn init_quadrics(&mut self, boundary_weight: f64) {
+        let scale_by_importance = self.guidance == GuidanceForm::Quadric && self.lambda > 0.0;
         self.quadric = (0..self.pos.len() as u32)
             .into_par_iter()
-            .map(|v| self.vertex_quadric(v, boundary_weight))
+            .map(|v| {
+                let q = self.vertex_quadric(v, boundary_weight);
+                if scale_by_importance {
+                    q.scaled(1.0 + self.lambda * self.importance[v as usize] as f64)
+                } else {
+                    q
+                }
+            })
             .collect();
     }
 

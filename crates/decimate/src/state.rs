@@ -16,7 +16,8 @@ use crate::kinds::VertexKind;
 use crate::quadric::Quadric;
 use crate::record::CollapseRecord;
 use crate::{
-    target_triangles, DecimateError, Simplified, SimplifyOptions, SimplifyReport, StopReason,
+    target_triangles, DecimateError, GuidanceForm, Simplified, SimplifyOptions, SimplifyReport,
+    StopReason,
 };
 
 /// Per-wedge attribute state.
@@ -50,6 +51,7 @@ pub(crate) struct State<'m> {
     /// Per-position importance; empty when the curvature weight is 0.
     pub(crate) importance: Vec<f32>,
     pub(crate) lambda: f64,
+    pub(crate) guidance: GuidanceForm,
     pub(crate) dead: Vec<bool>,
     pub(crate) tris: Vec<[u32; 3]>,
     /// Per-triangle wedges; empty when attributes are ignored (wedges are positions).
@@ -123,6 +125,7 @@ impl<'m> State<'m> {
                 _ => Vec::new(),
             },
             lambda: o.guidance.as_ref().map_or(0.0, |g| g.weight as f64),
+            guidance: o.guidance.as_ref().map_or(GuidanceForm::Cost, |g| g.form),
             dead: vec![false; n],
             tris,
             corners,

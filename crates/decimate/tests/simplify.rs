@@ -3,7 +3,8 @@
 use std::cell::Cell;
 
 use curvlod_decimate::{
-    simplify, Blocker, Engine, Guidance, Seams, SimplifyOptions, StopReason, Target,
+    most_important, rank_normalized, simplify, Blocker, Engine, Guidance, GuidanceForm, Seams,
+    SimplifyOptions, StopReason, Target,
 };
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
@@ -742,5 +743,98 @@ fn auto_seams_reach_the_textured_bunnys_target_that_strict_seams_miss() {
             );
             assert_eq!(after.misoriented_edges, 0, "{name}");
         });
+    }
+}
+
+/// Importance 1 above z = 0, 0 below, on a bumpy sphere.
+fn upper_half_important(m: &Mesh) -> Vec<f32> {
+    m.positions()
+        .iter()
+        .map(|p| if p.z > 0.0 { 1.0 } else { 0.0 })
+        .collect()
+}
+
+#[test]
+fn every_guidance_form_at_uniform_importance_is_plain_qem_exactly() {
+    // Importance 1 everywhere and λ = 1 scale every cost (or every geometric quadric) by 2,
+    // exactly in floating point: the order of collapses, and so the output, cannot change.
+    // (Without attributes: the quadric form scales the geometric quadrics only.)
+    each_engine(|| {
+        let m = bumpy_sphere(4, 6);
+        let geometry = || to(500).with_attributes(false);
+        let plain = simplify(&m, &geometry()).unwrap();
+        for form in [
+            GuidanceForm::Cost,
+            GuidanceForm::Quadric,
+            GuidanceForm::Placement,
+        ] {
+            let guidance = Guidance::new(1.0, vec![1.0; m.vertex_count()]).with_form(form);
+            let guided = simplify(&m, &geometry().with_guidance(Some(guidance))).unwrap();
+            assert_eq!(plain.mesh, guided.mesh, "{form:?}");
+        }
+    });
+}
+
+#[test]
+fn quadric_guidance_protects_important_vertices() {
+    each_engine(|| {
+        let m = bumpy_sphere(4, 7);
+        let plain = simplify(&m, &to(600)).unwrap();
+        let weighted = simplify(
+            &m,
+            &to(600).with_guidance(Some(
+                Guidance::new(20.0, upper_half_important(&m)).with_form(GuidanceForm::Quadric),
+            )),
+        )
+        .unwrap();
+        assert_eq!(weighted.report.triangles, 600);
+        let upper = |m: &Mesh| m.positions().iter().filter(|p| p.z > 0.0).count();
+        assert!(upper(&weighted.mesh) > upper(&plain.mesh) + 50);
+    });
+}
+
+#[test]
+fn placement_guidance_keeps_a_lone_important_vertex_where_it_is() {
+    // One important vertex among unimportant ones: every edge at it differs by more than the
+    // margin, so whatever it absorbs, it stays put (it is an interior manifold vertex, so
+    // the kind rules let either end of its edges go).
+    each_engine(|| {
+        let m = bumpy_sphere(4, 8);
+        let lone = 17;
+        let mut importance = vec![0.0; m.vertex_count()];
+        importance[lone] = 1.0;
+        let p = m.positions()[lone];
+        let options = |form| {
+            to(200).with_guidance(Some(Guidance::new(1.0, importance.clone()).with_form(form)))
+        };
+        let placed = simplify(&m, &options(GuidanceForm::Placement)).unwrap();
+        assert_eq!(placed.report.triangles, 200);
+        assert!(placed.mesh.positions().contains(&p));
+        // Under the cost form the same vertex is merged and moved.
+        let cost = simplify(&m, &options(GuidanceForm::Cost)).unwrap();
+        assert!(!cost.mesh.positions().contains(&p));
+    });
+}
+
+#[test]
+fn locking_the_most_important_keeps_them_and_rank_normalization_keeps_the_order() {
+    let m = bumpy_sphere(4, 9);
+    let importance: Vec<f32> = m.positions().iter().map(|p| p.z.max(0.0)).collect();
+    let locked = most_important(&importance, 0.05);
+    assert_eq!(
+        locked.len(),
+        (0.05 * m.vertex_count() as f64).ceil() as usize
+    );
+    let out = simplify(&m, &to(400).with_locked_vertices(locked.clone())).unwrap();
+    for &v in &locked {
+        assert!(out.mesh.positions().contains(&m.positions()[v as usize]));
+    }
+    let ranked = rank_normalized(&importance);
+    for (i, &w) in importance.iter().enumerate() {
+        assert!((0.0..=1.0).contains(&ranked[i]));
+        // The most important locked ones have the highest ranks.
+        if locked.binary_search(&(i as u32)).is_ok() {
+            assert!(ranked[i] >= 0.94, "{i}: {w} -> {}", ranked[i]);
+        }
     }
 }

@@ -50,6 +50,7 @@ pub struct Args {
 }
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
+    args.lod.check()?;
     let tasks = plan(&args.inputs, &args.out)?;
     let job = args.lod.job();
     let jobs = args.jobs.map_or_else(

@@ -14,7 +14,7 @@ use curvlod_metrics::screen::ScreenOptions;
 use curvlod_metrics::MetricsOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::importance::CurvatureArgs;
+use crate::importance::{CurvatureArgs, GuidanceArgs};
 use crate::input;
 
 /// Compare plain and curvature-guided decimation (and the peers) on one model.
@@ -53,6 +53,9 @@ pub struct Args {
     /// is coarsened, with a warning [default: 2^20 plus 1024 per triangle, at most 2^22].
     #[arg(long, value_name = "N")]
     pub max_voxels: Option<u64>,
+    /// The form of guidance of the guided run.
+    #[command(flatten)]
+    pub form: GuidanceArgs,
     /// Also run fast-simplification (with and without preserve_border) and pymeshlab's
     /// quadric edge collapse (default, quality and curvature-weighted settings).
     #[arg(long)]
@@ -100,14 +103,18 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let mut options = CompareOptions::default();
     options.ratios = args.ratio.clone();
-    options.curvature_weight = args.curvature_weight;
-    options.importance = CurvatureArgs {
+    let curvature = CurvatureArgs {
         curvature_weight: args.curvature_weight,
         radius: args.radius.clone(),
         absolute: args.absolute,
         max_voxels: args.max_voxels,
-    }
-    .options();
+        form: args.form.clone(),
+    };
+    options.curvature_weight = curvature.lambda();
+    options.importance = curvature.options();
+    options.form = args.form.guidance.into();
+    options.rank_importance = args.form.rank_importance;
+    options.lock_important = args.form.lock_curved.map(|k| k / 100.0);
     options.engine = args.engine.into();
     if args.peers {
         let mut peers = PeersOptions::default();
@@ -177,6 +184,7 @@ fn check(args: &Args) -> anyhow::Result<()> {
             args.curvature_weight
         );
     }
+    args.form.check()?;
     if args.screen_resolution > 1024 {
         bail!(
             "--screen-resolution {} is too large (at most 1024)",

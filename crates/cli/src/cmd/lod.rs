@@ -110,7 +110,7 @@ pub enum MeasureArg {
 impl LodFlags {
     /// The options as plain data, for the pipeline the CLI shares with the Python package.
     pub fn job(&self) -> LodJob {
-        LodJob {
+        let job = LodJob {
             ratios: self.ratios.clone(),
             max_errors: self.max_errors.clone(),
             curvature_weight: self.curvature.curvature_weight,
@@ -128,12 +128,24 @@ impl LodFlags {
             },
             quantize: self.quantize,
             compress: self.compress,
+            cells_per_radius: None,
+        };
+        if self.curvature.form.guided {
+            job.guided()
+        } else {
+            job
         }
+    }
+
+    /// Checks what clap cannot: `lod` and `batch` take no guidance form but `--guided`.
+    pub fn check(&self) -> anyhow::Result<()> {
+        self.curvature.form.check_lod()
     }
 }
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     curvlod_batch::check_output(&args.input, &args.output)?;
+    args.lod.check()?;
     let model = input::load_surface(&args.input)?;
     let bar = progress_bar(ctx.quiet || args.json);
     let mut screen = Vec::new();

@@ -108,6 +108,7 @@ struct Report {
 
 pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     input::check_not_input(&args.input, &args.output)?;
+    args.curvature.form.check()?;
     check_output(&args.output)?;
     let is_glb = args
         .output
@@ -133,6 +134,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     options.max_error = args.max_error;
     options.lock_border = args.lock_border;
     options.attributes = !args.no_attributes;
+    options.locked_vertices = args.curvature.form.locked(guidance.as_ref());
     options.guidance = guidance;
     options.engine = args.engine.into();
     options.seams = args.seams.into();
@@ -223,7 +225,7 @@ fn report(
         engine: args.engine,
         seams: args.seams,
         permissive_from: r.permissive_from,
-        curvature_weight: args.curvature.curvature_weight,
+        curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,
         bytes: None,
