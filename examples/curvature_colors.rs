@@ -29,15 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     // One colour per position; every wedge (file vertex) takes its position's.
-    let colors = curvlod::curvature::vertex_colors(&field);
-    let mut parts = mesh.clone().into_parts();
-    parts.attributes.colors = Some(
-        mesh.wedge_positions()
-            .iter()
-            .map(|&p| colors[p as usize])
-            .collect(),
-    );
-    let colored = Mesh::from_parts(parts)?;
+    let colored = mesh
+        .clone()
+        .with_position_colors(&curvlod::curvature::vertex_colors(&field))?;
     write_glb(&output, &Scene::from_mesh(&colored, Vec::new())?)?;
     println!("wrote {output}");
     Ok(())

@@ -372,6 +372,26 @@ impl Mesh {
         }
     }
 
+    /// This mesh with one colour per position (`colors[p]` for position `p`) as its wedges'
+    /// colours: every wedge takes its position's, replacing any colours it had. For a field
+    /// computed per position, such as curvature, drawn on the surface.
+    pub fn with_position_colors(mut self, colors: &[Vec4]) -> Result<Mesh, MeshError> {
+        if colors.len() != self.positions.len() {
+            return Err(MeshError::Length {
+                what: "per-position colors".into(),
+                len: colors.len(),
+                expected: self.positions.len(),
+            });
+        }
+        self.attributes.colors = Some(
+            self.wedge_positions
+                .iter()
+                .map(|&p| colors[p as usize])
+                .collect(),
+        );
+        Ok(self)
+    }
+
     /// Welded positions.
     pub fn positions(&self) -> &[Vec3] {
         &self.positions
@@ -477,5 +497,40 @@ impl Mesh {
                 *v = normal_f(*v).normalize_or_zero();
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn position_colors_reach_every_wedge_of_their_position() {
+        // Two triangles sharing the edge 1–2, each with its own three wedges: positions 1 and
+        // 2 have two wedges each.
+        let mesh = Mesh::from_parts(MeshParts {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
+            triangles: vec![[0, 1, 2], [2, 1, 3]],
+            wedge_positions: vec![0, 1, 2, 2, 1, 3],
+            corners: vec![[0, 1, 2], [3, 4, 5]],
+            ..MeshParts::default()
+        })
+        .unwrap();
+        let colors: Vec<Vec4> = (0..4).map(|i| Vec4::splat(i as f32)).collect();
+        let colored = mesh.clone().with_position_colors(&colors).unwrap();
+        let wedge_colors = colored.attributes().colors.as_ref().unwrap();
+        assert_eq!(wedge_colors.len(), 6);
+        for (w, &p) in colored.wedge_positions().iter().enumerate() {
+            assert_eq!(wedge_colors[w], colors[p as usize]);
+        }
+        assert_eq!(colored.positions(), mesh.positions());
+        assert!(matches!(
+            mesh.with_position_colors(&colors[..3]),
+            Err(MeshError::Length {
+                len: 3,
+                expected: 4,
+                ..
+            })
+        ));
     }
 }

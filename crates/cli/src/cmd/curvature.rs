@@ -242,15 +242,9 @@ fn write(path: &Path, mesh: &Mesh, field: &CurvatureField) -> anyhow::Result<()>
             })?;
         }
         Output::Glb => {
-            let colors = curvlod_curvature::vertex_colors(field);
-            let mut parts = mesh.clone().into_parts();
-            parts.attributes.colors = Some(
-                mesh.wedge_positions()
-                    .iter()
-                    .map(|&p| colors[p as usize])
-                    .collect(),
-            );
-            let colored = Mesh::from_parts(parts)?;
+            let colored = mesh
+                .clone()
+                .with_position_colors(&curvlod_curvature::vertex_colors(field))?;
             let scene = curvlod_io::Scene::from_mesh(&colored, Vec::new())?;
             curvlod_io::write_glb(path, &scene)?;
         }
