@@ -135,10 +135,14 @@ impl BallGrid {
         let diagonal = 3f64.sqrt() * cells as f64 + 2.0;
         let true_cells = radius_cells;
         let radius_cells = radius_cells.min(diagonal);
-        // Rows about R/4 wide: the rows a ball reaches then hold about 1.3× the points inside
-        // it, at the price of some 100 row look-ups per query (cheap: most are empty).
-        // Never coarser than the whole grid (a ball far wider than the model).
-        let mut row_bits = ((radius_cells / 4.0).log2().floor().max(0.0) as u32).min(level.depth);
+        // Rows between R/4 and R/2 wide, and at least 2 cells: every row segment a ball meets
+        // is padded to whole blocks of LANES, so narrow rows pay for padding and for row
+        // look-ups, wide ones for candidates outside the ball. Of rows up to R/4, up to R/2 and up
+        // to R wide this took the fewest instructions (BENCHMARKS.md, "Curvature: row width");
+        // the rows change no value where they leave the lattice step Q as it was, only the
+        // work. Never coarser than the whole grid
+        // (a ball far wider than the model).
+        let mut row_bits = ((radius_cells / 2.0).log2().floor().max(1.0) as u32).min(level.depth);
         while (cells >> row_bits).max(1).pow(2) > MAX_ROWS {
             row_bits += 1;
         }
