@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+mod msft_lod;
 mod quantize;
 
 pub use quantize::{PositionGrid, POSITION_BITS};
