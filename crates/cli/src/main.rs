@@ -30,6 +30,7 @@ enum Command {
     Lod(cmd::lod::Args),
     Batch(cmd::batch::Args),
     Demo(cmd::demo::Args),
+    View(cmd::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +50,7 @@ fn main() -> ExitCode {
         Command::Lod(args) => cmd::lod::run(&ctx, args),
         Command::Batch(args) => cmd::batch::run(&ctx, args),
         Command::Demo(args) => cmd::demo::run(&ctx, args),
+        Command::View(args) => cmd::view::run(&ctx, args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

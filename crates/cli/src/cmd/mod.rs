@@ -7,6 +7,7 @@ pub mod demo;
 pub mod info;
 pub mod lod;
 pub mod simplify;
+pub mod view;
 
 /// Options every subcommand shares.
 pub struct Context {
