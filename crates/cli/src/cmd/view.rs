@@ -220,7 +220,19 @@ fn curvature_scene(mesh: &Mesh) -> anyhow::Result<Scene> {
             .map(|&p| colors[p as usize])
             .collect(),
     );
-    Ok(Scene::from_mesh(&Mesh::from_parts(parts)?, Vec::new())?)
+    let mut scene = Scene::from_mesh(&Mesh::from_parts(parts)?, Vec::new())?;
+    // One matte material for every primitive: glTF's default material is fully metallic,
+    // which shows vertex colours nearly black without an environment.
+    scene.materials = vec![serde_json::json!({
+        "name": "curvature",
+        "pbrMetallicRoughness": { "metallicFactor": 0.0, "roughnessFactor": 1.0 }
+    })];
+    for mesh in &mut scene.meshes {
+        for primitive in &mut mesh.primitives {
+            primitive.material = Some(0);
+        }
+    }
+    Ok(scene)
 }
 
 fn site(chains: Vec<Chain>, scripts: Option<[Vec<u8>; 2]>) -> anyhow::Result<Site> {
