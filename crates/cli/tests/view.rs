@@ -162,7 +162,11 @@ fn view_serves_the_levels_and_nothing_else() {
         assert_eq!(level["triangles"].as_u64(), Some(t), "level {k}");
         let error = level["error"].as_f64().unwrap();
         assert!(
-            if k == 0 { error == 0.0 } else { error > 0.0 && error < 0.1 },
+            if k == 0 {
+                error == 0.0
+            } else {
+                error > 0.0 && error < 0.1
+            },
             "level {k}: error {error}"
         );
         assert!(level["coverage"].as_f64().is_some(), "the file's coverage");
@@ -198,7 +202,11 @@ fn view_refuses_bad_input_before_serving() {
         .arg(&ply)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let missing = dir.path().join("missing.glb");
     for (file, says) in [
         (&missing, "missing.glb"),
@@ -237,7 +245,11 @@ fn foreground(image: &image::RgbaImage) -> usize {
     let background = image.get_pixel(0, 0);
     image
         .pixels()
-        .filter(|p| p.0.iter().zip(background.0).any(|(&a, b)| a.abs_diff(b) > 16))
+        .filter(|p| {
+            p.0.iter()
+                .zip(background.0)
+                .any(|(&a, b)| a.abs_diff(b) > 16)
+        })
         .count()
 }
 
@@ -339,8 +351,16 @@ fn the_page_shows_each_level_the_slider_asks_for() {
         "the curvature colours show no colour"
     );
     let c = &report["colors"];
-    assert_eq!(c["perChain"][0]["triangles"].as_u64(), Some(plain[0]), "{c}");
-    assert_eq!(c["perChain"][1]["triangles"].as_u64(), Some(guided[0]), "{c}");
+    assert_eq!(
+        c["perChain"][0]["triangles"].as_u64(),
+        Some(plain[0]),
+        "{c}"
+    );
+    assert_eq!(
+        c["perChain"][1]["triangles"].as_u64(),
+        Some(guided[0]),
+        "{c}"
+    );
     eprintln!(
         "viewer: pixels differing between consecutive levels {:?}",
         (1..5)
@@ -348,4 +368,34 @@ fn the_page_shows_each_level_the_slider_asks_for() {
             .collect::<Vec<_>>()
     );
     drop(server);
+}
+
+#[test]
+fn demo_prints_the_view_command_for_its_chains() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_curvlod"))
+        .args(["demo", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let command = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("to see both chains: curvlod view "))
+        .unwrap_or_else(|| panic!("no view command in: {stdout}"));
+    let files: Vec<PathBuf> = command.split(' ').map(PathBuf::from).collect();
+    assert_eq!(
+        files,
+        [
+            dir.path().join("blob-plain.glb"),
+            dir.path().join("blob-guided.glb")
+        ]
+    );
+    let server = serve(&[&files[0], &files[1]], &[]);
+    assert_eq!(request(&server.url, "GET /b/levels.json HTTP/1.1").0, 200);
 }

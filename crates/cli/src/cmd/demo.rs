@@ -16,7 +16,7 @@ const DEMO_CURVATURE_WEIGHT: f32 = 4.0;
 /// chain bundled as GLB, and the compare report with its pictures.
 #[derive(clap::Args)]
 #[command(
-    after_help = "Example:\n  curvlod demo -o demo/\n\nWrites DIR/blob-curvature.ply, DIR/blob-plain.glb, DIR/blob-guided.glb and DIR/compare/."
+    after_help = "Example:\n  curvlod demo -o demo/\n\nWrites DIR/blob-curvature.ply, DIR/blob-plain.glb, DIR/blob-guided.glb and DIR/compare/,\nand prints the `curvlod view` command that shows the two chains."
 )]
 pub struct Args {
     /// Where everything goes (created if missing).
@@ -101,5 +101,10 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     .context("the demo's compare arguments")?;
     super::compare::run(ctx, compare.args)?;
     say(format!("wrote the comparison to {}", compare_dir.display()));
+    say(format!(
+        "to see both chains: curvlod view {} {}",
+        dir.join("blob-plain.glb").display(),
+        dir.join("blob-guided.glb").display()
+    ));
     Ok(())
 }

@@ -162,7 +162,8 @@ fn read_scripts(dir: &Path) -> anyhow::Result<[Vec<u8>; 2]> {
 
 /// Reads one chain and makes its levels' GLBs, errors and colours.
 fn chain(file: &Path, samples: usize) -> anyhow::Result<Chain> {
-    let model = curvlod_io::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let model =
+        curvlod_io::read(file).with_context(|| format!("cannot read {}", file.display()))?;
     let (Format::Gltf | Format::Glb, Some(scene)) = (model.format, model.scene.as_ref()) else {
         bail!(
             "cannot view {}: it is not a glTF file (view shows the GLBs `curvlod lod` writes)",
@@ -198,9 +199,10 @@ fn chain(file: &Path, samples: usize) -> anyhow::Result<Chain> {
         });
     }
     Ok(Chain {
-        name: file
-            .file_name()
-            .map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into()),
+        name: file.file_name().map_or_else(
+            || file.display().to_string(),
+            |n| n.to_string_lossy().into(),
+        ),
         levels,
         glb: scenes.iter().map(curvlod_io::glb_bytes).collect(),
         colored: (0..count).map(|_| OnceLock::new()).collect(),
@@ -353,31 +355,65 @@ fn answer(site: &Site, mut stream: TcpStream) -> std::io::Result<()> {
         }
         head.extend_from_slice(&buf[..n]);
         if head.len() > MAX_HEAD {
-            return respond(&mut stream, "431 Request Header Fields Too Large", "text/plain", b"", false);
+            return respond(
+                &mut stream,
+                "431 Request Header Fields Too Large",
+                "text/plain",
+                b"",
+                false,
+            );
         }
     }
     let head = String::from_utf8_lossy(&head);
     let (method, path) = match parse_request(&head) {
         Ok(r) => r,
         Err(Refusal::BadRequest) => {
-            return respond(&mut stream, "400 Bad Request", "text/plain", b"bad request\n", true)
+            return respond(
+                &mut stream,
+                "400 Bad Request",
+                "text/plain",
+                b"bad request\n",
+                true,
+            )
         }
         Err(Refusal::MethodNotAllowed) => {
-            return respond(&mut stream, "405 Method Not Allowed", "text/plain", b"GET only\n", true)
+            return respond(
+                &mut stream,
+                "405 Method Not Allowed",
+                "text/plain",
+                b"GET only\n",
+                true,
+            )
         }
     };
     let levels: Vec<usize> = site.chains.iter().map(|c| c.levels.len()).collect();
     let body = method == "GET";
     let (kind, bytes): (&str, &[u8]) = match route(path, &levels, site.scripts.is_some()) {
-        None => return respond(&mut stream, "404 Not Found", "text/plain", b"not found\n", body),
+        None => {
+            return respond(
+                &mut stream,
+                "404 Not Found",
+                "text/plain",
+                b"not found\n",
+                body,
+            )
+        }
         Some(Route::Page) => ("text/html; charset=utf-8", site.page.as_bytes()),
         Some(Route::Chains) => ("application/json", site.chains_json.as_bytes()),
         Some(Route::Levels(c)) => ("application/json", site.levels_json[c].as_bytes()),
-        Some(Route::Level { chain, level }) => ("model/gltf-binary", &site.chains[chain].glb[level]),
+        Some(Route::Level { chain, level }) => {
+            ("model/gltf-binary", &site.chains[chain].glb[level])
+        }
         Some(Route::Curvature { chain, level }) => match site.chains[chain].colored(level) {
             Ok(glb) => ("model/gltf-binary", glb),
             Err(e) => {
-                return respond(&mut stream, "500 Internal Server Error", "text/plain", e.as_bytes(), body)
+                return respond(
+                    &mut stream,
+                    "500 Internal Server Error",
+                    "text/plain",
+                    e.as_bytes(),
+                    body,
+                )
             }
         },
         Some(Route::Script(i)) => (
@@ -415,7 +451,10 @@ mod tests {
     fn requests_parse_to_method_and_path() {
         let get = "GET /a/level/2.glb?x=1 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
         assert_eq!(parse_request(get), Ok(("GET", "/a/level/2.glb")));
-        assert_eq!(parse_request("HEAD /#top HTTP/1.0\r\n\r\n"), Ok(("HEAD", "/")));
+        assert_eq!(
+            parse_request("HEAD /#top HTTP/1.0\r\n\r\n"),
+            Ok(("HEAD", "/"))
+        );
         for bad in [
             "",
             "GET\r\n\r\n",
@@ -441,7 +480,10 @@ mod tests {
         assert_eq!(r("/chains.json"), Some(Route::Chains));
         assert_eq!(r("/a/levels.json"), Some(Route::Levels(0)));
         assert_eq!(r("/b/levels.json"), Some(Route::Levels(1)));
-        assert_eq!(r("/a/level/4.glb"), Some(Route::Level { chain: 0, level: 4 }));
+        assert_eq!(
+            r("/a/level/4.glb"),
+            Some(Route::Level { chain: 0, level: 4 })
+        );
         assert_eq!(
             r("/b/curvature/2.glb"),
             Some(Route::Curvature { chain: 1, level: 2 })
