@@ -1,7 +1,7 @@
 // Drives the page of `curvlod view` in headless Chromium: waits for it to load, moves the
 // level slider to each position (as a user would, through the input element), and after each
 // one records the page's own state (window.viewer) and a screenshot of the canvas
-// (OUTDIR/level-K.png); then turns the curvature colours on at the finest level
+// (OUTDIR/level-K.png, and level-0-again.png); then turns the curvature colours on at the finest level
 // (OUTDIR/colors-0.png). Prints one JSON object:
 //   { levelCount, chains: [{ name, levels }], positions: [{ slider, level, shown, triangles,
 //     perChain: [{ current, triangles }] }], colors: { triangles, perChain }, errors }
@@ -81,6 +81,10 @@ try {
       await tab.locator("#c").screenshot({ path: join(outDir, `level-${k}.png`) });
       result.positions.push({ slider: k, ...(await state()) });
     }
+    // The finest level once more, after more frames: what a level's image differs by from
+    // itself (nothing, if rendering is steady), against which the levels' differences count.
+    await frames();
+    await tab.locator("#c").screenshot({ path: join(outDir, "level-0-again.png") });
     await tab.locator("#colors").check();
     await settled(0, true);
     await frames();

@@ -341,6 +341,10 @@ fn the_page_shows_each_level_the_slider_asks_for() {
         );
         assert_eq!(coloured(image), 0, "level {k} without colours is grey");
     }
+    // The same level twice gives the same image, so the differences between levels are
+    // the levels'.
+    let again = differing(&images[0], &load("level-0-again.png"));
+    assert_eq!(again, 0, "level 0 rendered twice differs in {again} pixels");
     for k in 1..5 {
         let d = differing(&images[k - 1], &images[k]);
         assert!(d > 0, "levels {} and {k} look the same", k - 1);
