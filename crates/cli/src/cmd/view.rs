@@ -214,15 +214,8 @@ fn chain(file: &Path, samples: usize) -> anyhow::Result<Chain> {
 fn curvature_scene(mesh: &Mesh) -> anyhow::Result<Scene> {
     let options = ControlSphereOptions::default();
     let field = control_sphere(mesh, &COLOR_RADII, &options)?;
-    let colors = vertex_colors(&field);
-    let mut parts = mesh.clone().into_parts();
-    parts.attributes.colors = Some(
-        mesh.wedge_positions()
-            .iter()
-            .map(|&p| colors[p as usize])
-            .collect(),
-    );
-    let mut scene = Scene::from_mesh(&Mesh::from_parts(parts)?, Vec::new())?;
+    let colored = mesh.clone().with_position_colors(&vertex_colors(&field))?;
+    let mut scene = Scene::from_mesh(&colored, Vec::new())?;
     // One matte material for every primitive: glTF's default material is fully metallic,
     // which shows vertex colours nearly black without an environment.
     scene.materials = vec![serde_json::json!({
