@@ -39,7 +39,7 @@ const SCRIPTS: [(&str, &str); 2] = [
     ("babylon.js", "babylonjs"),
     ("babylonjs.loaders.js", "babylonjs-loaders"),
 ];
-/// The curvature radii of the colours (relative to the bounding-box diagonal, as `demo`).
+/// The curvature radii of the colours (fractions of the longest bounding-box side, as `demo`).
 const COLOR_RADII: [f64; 3] = [0.02, 0.05, 0.1];
 /// The chains' path names.
 const CHAIN_IDS: [&str; 2] = ["a", "b"];
@@ -54,7 +54,7 @@ const CHAIN_IDS: [&str; 2] = ["a", "b"];
 The page shows each level's triangles, its error (symmetric Hausdorff distance to level 0,
 relative to the bounding-box diagonal, measured by `view` with --samples samples) and its
 MSFT_screencoverage threshold. The curvature colours are computed by `view` on each level
-(the control-sphere measure at radii 0.02, 0.05, 0.1 of the diagonal, coloured as
+(the control-sphere measure at radii 0.02, 0.05, 0.1 of the longest bounding-box side, coloured as
 `curvature --output x.glb`). Nothing is opened: open the URL in a browser.")]
 pub struct Args {
     /// The chains to show: one GLB, or two side by side.
