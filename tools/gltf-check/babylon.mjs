@@ -4,9 +4,10 @@
 // the triangles it shows when limited to the k lowest-detail levels (so every level is seen). Exit 0 when loading worked, 1 when it failed, 2 on usage errors, 3 when Chromium or
 // the npm packages are missing (the caller skips then).
 import { createServer } from "node:http";
-import { readFileSync, existsSync } from "node:fs";
+import { readFileSync } from "node:fs";
 import { fileURLToPath } from "node:url";
 import { dirname, join } from "node:path";
+import { launchChromium } from "./browser.mjs";
 
 const here = dirname(fileURLToPath(import.meta.url));
 const [file, screenshot] = process.argv.slice(2);
@@ -14,19 +15,6 @@ if (!file) {
   console.error("usage: node babylon.mjs FILE.glb [SCREENSHOT.png]");
   process.exit(2);
 }
-const chromium = process.env.CHROMIUM ?? "/usr/bin/chromium";
-if (!existsSync(chromium)) {
-  console.error(`chromium not found at ${chromium}`);
-  process.exit(3);
-}
-let playwright;
-try {
-  playwright = await import("playwright-core");
-} catch {
-  console.error("playwright-core is not installed (npm ci in tools/gltf-check)");
-  process.exit(3);
-}
-
 const page = `<!doctype html><html><body style="margin:0">
 <canvas id="c" width="512" height="512"></canvas>
 <script src="/babylon.js"></script>
@@ -106,14 +94,7 @@ const server = createServer((req, res) => {
 await new Promise((ok) => server.listen(0, "127.0.0.1", ok));
 const port = server.address().port;
 
-const browser = await playwright.chromium.launch({
-  executablePath: chromium,
-  args: [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-  ],
-});
+const browser = await launchChromium();
 let code = 0;
 try {
   const tab = await browser.newPage();

@@ -7,35 +7,15 @@
 //     perChain: [{ current, triangles }] }], colors: { triangles, perChain }, errors }
 // Exit 0 when the page worked, 1 when it failed, 2 on usage errors, 3 when Chromium or the
 // npm packages are missing (the caller skips then).
-import { existsSync } from "node:fs";
 import { join } from "node:path";
+import { launchChromium } from "./browser.mjs";
 
 const [url, outDir] = process.argv.slice(2);
 if (!url || !outDir) {
   console.error("usage: node view.mjs URL OUTDIR");
   process.exit(2);
 }
-const chromium = process.env.CHROMIUM ?? "/usr/bin/chromium";
-if (!existsSync(chromium)) {
-  console.error(`chromium not found at ${chromium}`);
-  process.exit(3);
-}
-let playwright;
-try {
-  playwright = await import("playwright-core");
-} catch {
-  console.error("playwright-core is not installed (npm ci in tools/gltf-check)");
-  process.exit(3);
-}
-
-const browser = await playwright.chromium.launch({
-  executablePath: chromium,
-  args: [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-    "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-  ],
-});
+const browser = await launchChromium();
 let code = 0;
 try {
   const tab = await browser.newPage({ viewport: { width: 900, height: 700 } });

@@ -4,57 +4,11 @@
 //! Debian's `chromium` package); `.ci/run` sets them up. Without them the test says what is
 //! missing and passes, so that a fresh clone's `cargo test` works offline.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
-/// which has every tool and ../shared, what is missing is a failure instead.
-fn skip(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("{why}");
-}
-
-fn repo() -> PathBuf {
-    // The repository root: this crate is crates/cli.
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn shared() -> Option<PathBuf> {
-    let dir = std::env::var_os("CURVLOD_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo().join("../shared"));
-    dir.join("meshes").is_dir().then_some(dir)
-}
-
-/// What is missing for the check, if anything.
-fn missing_tools() -> Option<String> {
-    let tools = repo().join("tools/gltf-check");
-    if Command::new("node").arg("--version").output().is_err() {
-        return Some("node is not installed".into());
-    }
-    for package in [
-        "gltf-validator",
-        "babylonjs",
-        "babylonjs-loaders",
-        "playwright-core",
-    ] {
-        if !tools.join("node_modules").join(package).is_dir() {
-            return Some(format!(
-                "{package} is not installed (run `npm ci` in tools/gltf-check)"
-            ));
-        }
-    }
-    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
-    if !Path::new(&chromium).exists() {
-        return Some(format!(
-            "Chromium is not at {chromium} (apt-get install chromium)"
-        ));
-    }
-    None
-}
+mod support;
+use support::{missing_browser_tools, repo, shared, skip};
 
 fn lod(input: &str, output: &Path, extra: &[&str]) -> serde_json::Value {
     let out = Command::new(env!("CARGO_BIN_EXE_curvlod"))
@@ -128,7 +82,12 @@ fn check(glb: &Path, levels: usize, materials: usize) {
 
 #[test]
 fn lod_glbs_pass_the_validator_and_load_every_level_in_babylon() {
-    if let Some(why) = missing_tools() {
+    if let Some(why) = missing_browser_tools(&[
+        "gltf-validator",
+        "babylonjs",
+        "babylonjs-loaders",
+        "playwright-core",
+    ]) {
         skip(&format!(
             "skipping the glTF-Validator and Babylon.js check: {why}"
         ));
@@ -191,7 +150,12 @@ fn reads_back(glb: &Path) {
 
 #[test]
 fn quantized_and_compressed_glbs_pass_the_validator_and_load_every_level() {
-    if let Some(why) = missing_tools() {
+    if let Some(why) = missing_browser_tools(&[
+        "gltf-validator",
+        "babylonjs",
+        "babylonjs-loaders",
+        "playwright-core",
+    ]) {
         skip(&format!(
             "skipping the glTF-Validator and Babylon.js check: {why}"
         ));

@@ -24,15 +24,8 @@ use std::process::Command;
 use curvlod_mesh::{shapes, Mesh, Vec3};
 use serde_json::Value;
 
-/// A test that cannot run here skips with `why` on a user's machine; under CI (`CI=true`),
-/// which has every tool and ../shared, what is missing is a failure instead.
-fn skip(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("{why}");
-}
+mod support;
+use support::{repo, skip};
 
 /// Distances compare's at most this factor over the better pymeshlab setting.
 const PYMESHLAB_FACTOR: f64 = 1.1;
@@ -180,11 +173,6 @@ const BOUNDS: [Bound; 3] = [
         factor: 1.0,
     },
 ];
-
-fn repo() -> PathBuf {
-    // The repository root: this crate is crates/cli.
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// True when the peers' venv is usable, after creating it if needed; false (with a message)
 /// only when there is no Python to create it with.

@@ -10,41 +10,8 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
 
-fn skip(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("{why}");
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn node_modules() -> PathBuf {
-    repo().join("tools/gltf-check/node_modules")
-}
-
-fn missing_tools() -> Option<String> {
-    if Command::new("node").arg("--version").output().is_err() {
-        return Some("node is not installed".into());
-    }
-    for package in ["babylonjs", "babylonjs-loaders", "playwright-core"] {
-        if !node_modules().join(package).is_dir() {
-            return Some(format!(
-                "{package} is not installed (run `npm ci` in tools/gltf-check)"
-            ));
-        }
-    }
-    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
-    if !Path::new(&chromium).exists() {
-        return Some(format!(
-            "Chromium is not at {chromium} (apt-get install chromium)"
-        ));
-    }
-    None
-}
+mod support;
+use support::{missing_browser_tools, node_modules, repo, skip};
 
 /// `curvlod lod builtin:blob` with `extra`; returns each level's triangles.
 fn lod(output: &Path, extra: &[&str]) -> Vec<u64> {
@@ -275,7 +242,8 @@ fn coloured(image: &image::RgbaImage) -> usize {
 
 #[test]
 fn the_page_shows_each_level_the_slider_asks_for() {
-    if let Some(why) = missing_tools() {
+    if let Some(why) = missing_browser_tools(&["babylonjs", "babylonjs-loaders", "playwright-core"])
+    {
         skip(&format!("skipping the viewer's browser test: {why}"));
         return;
     }
