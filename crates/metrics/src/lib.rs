@@ -3,9 +3,9 @@
 //! Both surfaces are sampled (every vertex, points spread evenly along the edges, and
 //! area-weighted random points from a fixed seed, as in Metro and MeshLab's Hausdorff filter:
 //! Cignoni, Rocchini, Scopigno, "Metro: measuring error on simplified surfaces", CGF 17(2),
-//! 1998), and each sample is projected onto the other surface through parry's BVH. Means and
-//! RMS are over the vertex and face samples, as MeshLab computes them; the edge samples only
-//! sharpen the max. From those projections:
+//! 1998), and each sample is projected onto the other surface through a bounding-volume
+//! hierarchy ([`SurfaceIndex`]). Means and RMS are over the vertex and face samples, as
+//! MeshLab computes them; the edge samples only sharpen the max. From those projections:
 //!
 //! * [`Distances`]: one-sided max (Hausdorff), mean and RMS distance both ways, and the
 //!   symmetric values, relative to the original's bounding-box diagonal on request;

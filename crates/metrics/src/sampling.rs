@@ -451,28 +451,49 @@ fn morton_order(samples: &[Sample]) -> Vec<usize> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
+/// Every edge of `mesh` (`v[0] < v[1]`) with the first triangle that has it, sorted by the
+/// vertex pair: `Mesh::topology`'s edges and their first faces, without the rest of the
+/// topology (a list of faces per edge was most of the cost of sampling a level).
+fn edges_with_first_face(mesh: &Mesh) -> Vec<([u32; 2], u32)> {
+    let mut half: Vec<(u64, u32)> = Vec::with_capacity(mesh.triangle_count() * 3);
+    for (f, t) in mesh.triangles().iter().enumerate() {
+        // A triangle that repeats a position has no edges (as in `Mesh::topology`).
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            continue;
+        }
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            half.push(((a.min(b) as u64) << 32 | a.max(b) as u64, f as u32));
+        }
+    }
+    half.sort_unstable();
+    half.dedup_by_key(|h| h.0);
+    half.into_iter()
+        .map(|(key, f)| ([(key >> 32) as u32, key as u32], f))
+        .collect()
+}
+
 fn sample_edges(mesh: &Mesh, count: usize, samples: &mut Vec<Sample>) {
-    let edges = mesh.topology().edges;
+    let edges = edges_with_first_face(mesh);
     let length = |v: [u32; 2]| {
         (mesh.positions()[v[0] as usize] - mesh.positions()[v[1] as usize]).length() as f64
     };
-    let total: f64 = edges.iter().map(|e| length(e.v)).sum();
+    let total: f64 = edges.iter().map(|e| length(e.0)).sum();
     if total <= 0.0 || !total.is_finite() {
         return;
     }
-    for edge in &edges {
-        let n = (length(edge.v) / total * count as f64).round() as usize;
-        let t = edge.faces[0];
+    for &(v, t) in &edges {
+        let n = (length(v) / total * count as f64).round() as usize;
         let tri = mesh.triangles()[t as usize];
         let corner = |v: u32| {
             tri.iter()
                 .position(|&c| c == v)
                 .expect("an edge's face holds its ends")
         };
-        let (i, j) = (corner(edge.v[0]), corner(edge.v[1]));
+        let (i, j) = (corner(v[0]), corner(v[1]));
         let (a, b) = (
-            mesh.positions()[edge.v[0] as usize].as_dvec3(),
-            mesh.positions()[edge.v[1] as usize].as_dvec3(),
+            mesh.positions()[v[0] as usize].as_dvec3(),
+            mesh.positions()[v[1] as usize].as_dvec3(),
         );
         for k in 0..n {
             // Midpoints of n equal parts: evenly spaced, and never a vertex (those come first).
@@ -591,6 +612,25 @@ mod tests {
             let rebuilt = a * x.barycentric[0] + b * x.barycentric[1] + c * x.barycentric[2];
             assert!((rebuilt - x.point).length() < 1e-12);
         }
+    }
+
+    #[test]
+    fn edges_and_first_faces_are_the_topologys() {
+        // A mesh with a collapsed triangle, a non-manifold edge and a border.
+        let mut m = shapes::bumpy_blob(1);
+        let (positions, mut triangles) = (m.positions().to_vec(), m.triangles().to_vec());
+        triangles.push([0, 0, 1]);
+        triangles.push(triangles[3]);
+        triangles.swap(0, 5);
+        triangles.remove(7);
+        m = Mesh::from_triangles(positions, triangles).unwrap();
+        let expected: Vec<([u32; 2], u32)> = m
+            .topology()
+            .edges
+            .iter()
+            .map(|e| (e.v, e.faces[0]))
+            .collect();
+        assert_eq!(edges_with_first_face(&m), expected);
     }
 
     #[test]
