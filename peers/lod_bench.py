@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Cost and error bars of measuring an LOD chain (`curvlod lod --measure scaled|full`).
 
-Part 1, cost: on one mesh, `curvlod simplify --ratio R` (R the chain's lowest ratio) and
-`curvlod lod` with the scaled and the full measure run back to back, --repeat times each,
+Part 1, cost: on each mesh given, `curvlod simplify --ratio R` (R the chain's lowest ratio)
+and `curvlod lod` with the scaled and the full measure run back to back, --repeat times each,
 interleaved, so that all three share the machine's load; medians of wall and user+system CPU
-time, and the ratio of each `lod` to `simplify`.
+time, and the ratio of each `lod` to `simplify`. (`lod` runs with `--json
+--screen-resolution 0`: the per-level report without the image-space metric.)
 
 Part 2, small meshes: `lod` on a multi-mesh file (e.g. trimesh's boolean.glb, 28 meshes of
 ~140 triangles): seconds of measurement per level, from `--json`.
@@ -16,7 +17,7 @@ largest |difference| over its levels.
 
 Usage (from the repo root, after `cargo build --release`):
 
-    python3 peers/lod_bench.py --cost MESH --small MULTI.glb --bars MESH... [--repeat 5]
+    python3 peers/lod_bench.py --cost MESH... --small MULTI.glb --bars MESH... [--repeat 5]
         [--binary target/release/curvlod]
 
 Prints Markdown.
@@ -48,13 +49,15 @@ def timed(cmd):
 
 
 def lod(binary, mesh, out, measure, extra=()):
+    # --screen-resolution 0: the image-space metric that `--json` adds is another measure
+    # (14 rendered views per level), not the distances this script is about.
     return [binary, "lod", mesh, "-o", out, "--ratios", RATIOS, "--measure", measure,
-            "--json", *extra]
+            "--json", "--screen-resolution", "0", *extra]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--cost")
+    ap.add_argument("--cost", nargs="*", default=[])
     ap.add_argument("--small")
     ap.add_argument("--bars", nargs="*", default=[])
     ap.add_argument("--repeat", type=int, default=5)
@@ -64,41 +67,49 @@ def main():
     glb = os.path.join(tmp, "out.glb")
 
     if a.cost:
-        runs = {"simplify": [], "scaled": [], "full": []}
-        for _ in range(a.repeat):
-            runs["simplify"].append(timed([a.binary, "simplify", a.cost, "-o",
-                                           os.path.join(tmp, "s.ply"), "--ratio", "0.0625",
-                                           "--quiet"])[:2])
-            for m in ("scaled", "full"):
-                runs[m].append(timed(lod(a.binary, a.cost, glb, m))[:2])
-        med = {k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
-               for k, v in runs.items()}
-        print(f"Cost on {os.path.basename(a.cost)}, {a.repeat} interleaved runs, medians:\n")
-        print("| command | wall | CPU | wall / simplify | CPU / simplify |")
-        print("|---|---|---|---|---|")
-        sw, sc = med["simplify"]
-        for k, label in [("simplify", "`simplify --ratio 0.0625`"),
-                         ("scaled", "`lod --measure scaled` (default)"),
-                         ("full", "`lod --measure full`")]:
-            w, c = med[k]
-            print(f"| {label} | {w:.2f} s | {c:.2f} s | {w / sw:.2f}× | {c / sc:.2f}× |")
+        print(f"Cost, {a.repeat} interleaved runs of each command, medians (CPU = user + system):\n")
+        print("| mesh | triangles | `simplify` wall | CPU | `lod --measure scaled` wall | CPU "
+              "| scaled / simplify, wall | CPU | `lod --measure full` / simplify, wall | CPU |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for mesh in a.cost:
+            runs = {"simplify": [], "scaled": [], "full": []}
+            tris = None
+            for _ in range(a.repeat):
+                runs["simplify"].append(timed([a.binary, "simplify", mesh, "-o",
+                                               os.path.join(tmp, "s.ply"), "--ratio", "0.0625",
+                                               "--quiet"])[:2])
+                for m in ("scaled", "full"):
+                    wall, cpu, out = timed(lod(a.binary, mesh, glb, m))
+                    runs[m].append((wall, cpu))
+                    tris = sum(x["levels"][0]["triangles"] for x in json.loads(out)["meshes"])
+            med = {k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v))
+                   for k, v in runs.items()}
+            (sw, sc), (lw, lc), (fw, fc) = med["simplify"], med["scaled"], med["full"]
+            print(f"| {os.path.basename(mesh)} | {tris} | {sw:.2f} s | {sc:.2f} s | {lw:.2f} s "
+                  f"| {lc:.2f} s | {lw / sw:.2f}× | {lc / sc:.2f}× | {fw / sw:.2f}× "
+                  f"| {fc / sc:.2f}× |")
         print()
 
     if a.small:
-        _, _, out = timed(lod(a.binary, a.small, glb, "scaled"))
-        r = json.loads(out)
-        per_level = []
-        for m in r["meshes"]:
-            measured = [l for l in m["levels"] if l["hausdorff"] > 0 or l["triangles"] < l["target_triangles"] or True][1:]
-            if measured:
-                per_level.append((m["measure_seconds"] / len(measured), m["levels"][0]["triangles"]))
-        worst = max(s for s, _ in per_level)
-        mean = statistics.mean(s for s, _ in per_level)
-        tris = statistics.median(t for _, t in per_level)
+        means, worsts, wholes = [], [], []
+        for _ in range(a.repeat):
+            _, _, out = timed(lod(a.binary, a.small, glb, "scaled"))
+            r = json.loads(out)
+            per_level = []
+            for m in r["meshes"]:
+                measured = m["levels"][1:]
+                if measured:
+                    per_level.append((m["measure_seconds"] / len(measured),
+                                      m["levels"][0]["triangles"]))
+            worsts.append(max(s for s, _ in per_level))
+            means.append(statistics.mean(s for s, _ in per_level))
+            wholes.append(r["seconds"])
+            tris = statistics.median(t for _, t in per_level)
         print(f"Small meshes: {os.path.basename(a.small)}, {len(per_level)} meshes (median "
-              f"{tris:.0f} triangles), 4 measured levels each: measurement per level mean "
-              f"{mean * 1000:.2f} ms, worst mesh {worst * 1000:.2f} ms; whole command "
-              f"{r['seconds']:.2f} s.\n")
+              f"{tris:.0f} triangles), 4 measured levels each, medians of {a.repeat} runs: "
+              f"measurement per level mean {statistics.median(means) * 1000:.2f} ms, worst mesh "
+              f"{statistics.median(worsts) * 1000:.2f} ms; bundle seconds "
+              f"{statistics.median(wholes):.2f} s.\n")
 
     if a.bars:
         print("Error bars, scaled against full (largest |relative difference| over the 4 "

@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
 use crate::error::{Error, ErrorKind};
@@ -515,10 +516,34 @@ pub fn glb_bytes_with(scene: &Scene, options: &GlbOptions) -> (Vec<u8>, GlbSizes
     let no_material = scene.materials.len();
     let mut grids: Vec<Option<PositionGrid>> = Vec::with_capacity(scene.meshes.len());
     let mut mesh_bytes = Vec::with_capacity(scene.meshes.len());
+    // Each primitive's written vertices and indices, all at once in parallel: meshopt's
+    // vertex-cache order is most of the writer's time on a chain of levels, and each
+    // primitive's is its own (the same whatever the thread count).
+    let orders: Vec<Vec<(Vec<u32>, Vec<u32>)>> = scene
+        .meshes
+        .par_iter()
+        .map(|m| {
+            m.primitives
+                .par_iter()
+                .filter(|p| p.mesh.triangle_count() > 0)
+                .map(|p| {
+                    let mesh = &p.mesh;
+                    let corners: Vec<u32> = mesh.corners().iter().flatten().copied().collect();
+                    // Which wedge each written vertex is, and the indices into them.
+                    if options.optimize {
+                        gpu_order(&corners, mesh.wedge_count())
+                    } else {
+                        ((0..mesh.wedge_count() as u32).collect(), corners)
+                    }
+                })
+                .collect()
+        })
+        .collect();
     let meshes: Vec<Value> = scene
         .meshes
         .iter()
-        .map(|m| {
+        .zip(orders)
+        .map(|(m, orders)| {
             let start = bin.bytes.len();
             let grid = options
                 .quantize
@@ -529,15 +554,9 @@ pub fn glb_bytes_with(scene: &Scene, options: &GlbOptions) -> (Vec<u8>, GlbSizes
                 .primitives
                 .iter()
                 .filter(|p| p.mesh.triangle_count() > 0)
-                .map(|p| {
+                .zip(orders)
+                .map(|(p, (order, corners))| {
                     let mesh = &p.mesh;
-                    let corners: Vec<u32> = mesh.corners().iter().flatten().copied().collect();
-                    // Which wedge each written vertex is, and the indices into them.
-                    let (order, corners) = if options.optimize {
-                        gpu_order(&corners, mesh.wedge_count())
-                    } else {
-                        ((0..mesh.wedge_count() as u32).collect(), corners)
-                    };
                     let gather = |width: usize, get: &dyn Fn(usize) -> Vec<f32>| -> Vec<f32> {
                         let mut out = Vec::with_capacity(order.len() * width);
                         for &w in &order {

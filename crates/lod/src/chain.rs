@@ -55,12 +55,13 @@ pub enum Measure {
 }
 
 impl Default for Measure {
-    /// Scaled: 1 sample of each kind per level triangle, at least 2 000, at most 10 000.
+    /// Scaled: 1 sample of each kind per 2 level triangles, at least 1 000, at most 5 000
+    /// (BENCHMARKS.md "LOD chains" gives the cost and the error bars of these numbers).
     fn default() -> Measure {
         Measure::Scaled {
-            per_triangle: 1.0,
-            min: 2_000,
-            max: 10_000,
+            per_triangle: 0.5,
+            min: 1_000,
+            max: 5_000,
         }
     }
 }

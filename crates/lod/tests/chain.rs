@@ -2,7 +2,7 @@
 
 use curvlod_decimate::{simplify, Engine, SimplifyOptions, Target};
 use curvlod_io::{Node, Scene};
-use curvlod_lod::{bundle, Levels, LodChain, LodError, LodOptions};
+use curvlod_lod::{bundle, Levels, LodChain, LodError, LodOptions, Measure};
 use curvlod_mesh::shapes;
 use curvlod_metrics::MetricsOptions;
 use serde_json::json;
@@ -220,4 +220,30 @@ fn a_non_finite_node_transform_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let written = curvlod_io::write_glb(dir.path().join("nan.glb"), &scene);
     assert!(written.is_err(), "the writer refuses it too");
+}
+
+#[test]
+fn levels_measure_the_same_at_any_thread_count() {
+    // The levels are measured in parallel, each level's queries in parallel too.
+    let mesh = shapes::bumpy_blob(4);
+    for measure in [Measure::default(), Measure::Full] {
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let chain =
+                        LodChain::build(&mesh, &quick().with_measure(measure), &|_| {}).unwrap();
+                    chain
+                        .levels
+                        .iter()
+                        .map(|l| (l.mesh.triangle_count(), l.error))
+                        .collect::<Vec<_>>()
+                })
+        };
+        let one = run(1);
+        assert!(one.iter().skip(1).all(|(_, e)| e.max > 0.0), "{one:?}");
+        assert_eq!(one, run(3), "{measure:?}");
+    }
 }

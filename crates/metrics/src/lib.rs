@@ -222,15 +222,19 @@ impl<'a> Reference<'a> {
         }
         // Only the face points `sampling::adaptive` keeps are drawn: the prefix of the seeded
         // sequence, at the share of the full count that it keeps of the vertices too. Edge
-        // points are all drawn (they are cheap): the thinned ones are queried, and the others
-        // are there for the refinement near the max.
+        // points are drawn up to four times the budget: the thinned ones are queried, and the
+        // others are there for the refinement near the max (more would be sampled and sorted
+        // for nothing: the refinement queries at most the budget of them).
         let vertices = simplified.vertex_count();
         let factor = budget as f64 / vertices.max(self.options.samples).max(1) as f64;
-        let options = self.options.with_samples(if factor >= 1.0 {
-            self.options.samples
-        } else {
-            (self.options.samples as f64 * factor).ceil() as usize
-        });
+        let options = self
+            .options
+            .with_samples(if factor >= 1.0 {
+                self.options.samples
+            } else {
+                (self.options.samples as f64 * factor).ceil() as usize
+            })
+            .with_edge_samples(self.options.edge_samples.min(budget.saturating_mul(4)));
         let (index, samples) = rayon::join(
             || SurfaceIndex::new(simplified),
             || sample_surface(simplified, &options),

@@ -2,17 +2,16 @@
 //! once per mesh (the input of a chain is indexed once for every level), and an exact
 //! point-to-triangle projection in f64.
 //!
-//! The tree is built top-down: each node's triangles are split at the median of their
-//! centroids along the longest axis of the centroids' box, down to leaves of at most
-//! [`LEAF`] triangles. That costs `O(n log n)` comparisons and no allocation per node, a few
-//! times less than a surface-area-heuristic build (parry's, which this replaces: building its
-//! tree for every level was a sixth of `lod`'s instructions), and answers nearest-point
-//! queries about as fast: a query descends to the nearer child first and skips every box
-//! farther than the best point found so far, so its answer is the exact nearest point (the
-//! same as trying every triangle: `tests::the_tree_finds_what_every_triangle_finds`).
+//! The tree is built top-down with the binned surface-area heuristic, down to leaves of at
+//! most [`LEAF`] triangles: a scan per level of the tree, several times less work than parry's
+//! build, which this replaces (building parry's tree for the input and every level was a sixth
+//! of `lod`'s instructions on the turbine blade). A query descends to the nearer child first
+//! and skips every box farther than the best point found so far, so its answer is the exact
+//! nearest point, the one trying every triangle finds
+//! (`tests::the_tree_finds_what_every_triangle_finds`).
 
 use curvlod_mesh::Mesh;
-use glam::DVec3;
+use glam::{DVec3, Vec3A};
 
 use crate::MetricsError;
 
@@ -39,10 +38,19 @@ const LEAF: usize = 4;
 /// `start` and `start + 1`.
 #[derive(Clone, Copy, Debug)]
 struct Node {
-    lo: [f32; 3],
-    hi: [f32; 3],
+    lo: [f64; 3],
+    hi: [f64; 3],
     start: u32,
     count: u32,
+}
+
+impl Node {
+    const EMPTY: Node = Node {
+        lo: [0.0; 3],
+        hi: [0.0; 3],
+        start: 0,
+        count: 0,
+    };
 }
 
 /// A mesh's surface, indexed for nearest-point queries (a bounding-volume hierarchy over its
@@ -59,7 +67,7 @@ pub struct SurfaceIndex {
 impl SurfaceIndex {
     /// Indexes `mesh`. Fails when no triangle has area.
     pub fn new(mesh: &Mesh) -> Result<SurfaceIndex, MetricsError> {
-        let mut order: Vec<u32> = (0..mesh.triangle_count())
+        let order: Vec<u32> = (0..mesh.triangle_count())
             .filter(|&t| mesh.face_cross(t) != DVec3::ZERO)
             .map(|t| t as u32)
             .collect();
@@ -68,73 +76,29 @@ impl SurfaceIndex {
                 mesh: "the indexed mesh",
             });
         }
-        // Per triangle: its box (f32, exact: the corners are f32) and its centroid.
-        let boxes: Vec<([f32; 3], [f32; 3])> = (0..mesh.triangle_count())
-            .map(|t| {
-                let [a, b, c] = mesh.triangle_positions(t);
-                (a.min(b).min(c).to_array(), a.max(b).max(c).to_array())
+        let mut order = order;
+        let items: Vec<Item> = order
+            .iter()
+            .map(|&t| {
+                let [a, b, c] = mesh.triangle_positions(t as usize).map(Vec3A::from);
+                let bounds = Bounds {
+                    lo: a.min(b).min(c),
+                    hi: a.max(b).max(c),
+                };
+                Item {
+                    bounds,
+                    centre: bounds.lo + bounds.hi,
+                }
             })
             .collect();
-        let centroid = |t: u32| {
-            let (lo, hi) = boxes[t as usize];
-            [lo[0] + hi[0], lo[1] + hi[1], lo[2] + hi[2]]
-        };
+        // `items` is indexed by position in the first `order`; the build sorts a permutation.
+        let mut slots: Vec<u32> = (0..order.len() as u32).collect();
         let mut nodes = Vec::with_capacity(2 * order.len().div_ceil(LEAF));
-        // (node, range of `order`); a node's children are made right after it (left first).
-        let mut stack = vec![(0usize, 0usize, order.len())];
-        nodes.push(Node {
-            lo: [0.0; 3],
-            hi: [0.0; 3],
-            start: 0,
-            count: 0,
-        });
-        while let Some((at, start, end)) = stack.pop() {
-            let part = &mut order[start..end];
-            let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-            let (mut clo, mut chi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-            for &t in part.iter() {
-                let (l, h) = boxes[t as usize];
-                let c = centroid(t);
-                for k in 0..3 {
-                    lo[k] = lo[k].min(l[k]);
-                    hi[k] = hi[k].max(h[k]);
-                    clo[k] = clo[k].min(c[k]);
-                    chi[k] = chi[k].max(c[k]);
-                }
-            }
-            nodes[at].lo = lo;
-            nodes[at].hi = hi;
-            if part.len() <= LEAF {
-                nodes[at].start = start as u32;
-                nodes[at].count = part.len() as u32;
-                continue;
-            }
-            let axis = (0..3)
-                .max_by(|&a, &b| (chi[a] - clo[a]).total_cmp(&(chi[b] - clo[b])))
-                .unwrap_or(0);
-            let mid = part.len() / 2;
-            // Ties by index, so that the tree is the same whatever the sort's internals.
-            part.select_nth_unstable_by(mid, |&a, &b| {
-                centroid(a)[axis]
-                    .total_cmp(&centroid(b)[axis])
-                    .then(a.cmp(&b))
-            });
-            let left = nodes.len();
-            let right = left + 1;
-            for _ in 0..2 {
-                nodes.push(Node {
-                    lo: [0.0; 3],
-                    hi: [0.0; 3],
-                    start: 0,
-                    count: 0,
-                });
-            }
-            nodes[at].start = left as u32;
-            // The children sit side by side; `start` names the left one.
-            stack.push((right, start + mid, end));
-            stack.push((left, start, start + mid));
-        }
-        let corners = order
+        nodes.push(Node::EMPTY);
+        let (all, centres) = bounds_of(&items, &slots);
+        build(&mut nodes, 0, &items, &mut slots, 0, 0, all, centres);
+        order = slots.iter().map(|&i| order[i as usize]).collect();
+        let corners: Vec<[DVec3; 3]> = order
             .iter()
             .map(|&t| mesh.triangle_positions(t as usize).map(|p| p.as_dvec3()))
             .collect();
@@ -149,10 +113,13 @@ impl SurfaceIndex {
     /// positions; the same point every time for the same `p`.
     pub fn nearest(&self, p: DVec3) -> Nearest {
         let mut best = (f64::INFINITY, 0usize, DVec3::ZERO, [1.0 / 3.0; 3]);
-        // (node, squared distance to its box); nearer child on top.
-        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
-        stack.push((0, 0.0));
-        while let Some((at, bound)) = stack.pop() {
+        // (node, squared distance to its box); the nearer child on top. The tree is at most
+        // `SAH_DEPTH` + 32 deep (see `build`), and each level leaves at most one node behind.
+        let mut stack = [(0u32, 0.0f64); 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (at, bound) = stack[top];
             // A box exactly as far as the best point may hold a point as near: look.
             if bound > best.0 {
                 continue;
@@ -180,10 +147,12 @@ impl SurfaceIndex {
                 ((a, da), (b, db))
             };
             if far.1 <= best.0 {
-                stack.push(far);
+                stack[top] = far;
+                top += 1;
             }
             if near.1 <= best.0 {
-                stack.push(near);
+                stack[top] = near;
+                top += 1;
             }
         }
         let (_, i, point, barycentric) = best;
@@ -196,23 +165,187 @@ impl SurfaceIndex {
     }
 }
 
+/// Bins of the surface-area heuristic's split search.
+const BINS: usize = 12;
+
+/// Depth of the tree below which its splits are medians.
+const SAH_DEPTH: usize = 24;
+
+/// An axis-aligned box, empty as [`Bounds::EMPTY`]. In f32, the positions' own precision:
+/// a box of f32 corners is exact.
+#[derive(Clone, Copy, Debug)]
+struct Bounds {
+    lo: Vec3A,
+    hi: Vec3A,
+}
+
+impl Bounds {
+    const EMPTY: Bounds = Bounds {
+        lo: Vec3A::INFINITY,
+        hi: Vec3A::NEG_INFINITY,
+    };
+
+    fn grow(&mut self, other: &Bounds) {
+        self.lo = self.lo.min(other.lo);
+        self.hi = self.hi.max(other.hi);
+    }
+
+    fn add(&mut self, p: Vec3A) {
+        self.lo = self.lo.min(p);
+        self.hi = self.hi.max(p);
+    }
+
+    /// Half the surface area (0 when empty).
+    fn area(&self) -> f64 {
+        let d = (self.hi - self.lo).max(Vec3A::ZERO).as_dvec3();
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+
+    fn lo(&self) -> [f64; 3] {
+        self.lo.as_dvec3().to_array()
+    }
+
+    fn hi(&self) -> [f64; 3] {
+        self.hi.as_dvec3().to_array()
+    }
+}
+
+/// A triangle as the tree's build sees it: its box and its box's centre (doubled).
+struct Item {
+    bounds: Bounds,
+    centre: Vec3A,
+}
+
+/// The bounds of `slots`' triangles and of their centres.
+fn bounds_of(items: &[Item], slots: &[u32]) -> (Bounds, Bounds) {
+    let (mut all, mut centres) = (Bounds::EMPTY, Bounds::EMPTY);
+    for &s in slots {
+        let item = &items[s as usize];
+        all.grow(&item.bounds);
+        centres.add(item.centre);
+    }
+    (all, centres)
+}
+
+/// Makes node `at` over the triangles `slots` (indices into `items`; reordered here), whose
+/// box is `all` and whose centres' box is `centres`; `offset` is where `slots` starts in the
+/// whole order. A leaf when it holds at most [`LEAF`] triangles, else two children side by
+/// side, split where the surface-area heuristic says (centres binned along the longest axis
+/// of their box: Wald, "On fast construction of SAH-based bounding volume hierarchies",
+/// 2007); the bins give the children's boxes, so each level of the tree is one pass over its
+/// triangles. Where no split separates the centres, or below [`SAH_DEPTH`], the range is
+/// halved instead, so that no tree is deeper than `SAH_DEPTH` + log2(triangles) (a query's
+/// stack holds one node per level).
+#[allow(clippy::too_many_arguments)]
+fn build(
+    nodes: &mut Vec<Node>,
+    at: usize,
+    items: &[Item],
+    slots: &mut [u32],
+    offset: usize,
+    depth: usize,
+    all: Bounds,
+    centres: Bounds,
+) {
+    if slots.len() <= LEAF {
+        nodes[at] = Node {
+            lo: all.lo(),
+            hi: all.hi(),
+            start: offset as u32,
+            count: slots.len() as u32,
+        };
+        return;
+    }
+    let extent = centres.hi - centres.lo;
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let mut split = None;
+    if extent[axis] > 0.0 && depth < SAH_DEPTH {
+        let (origin, scale) = (centres.lo[axis], BINS as f32 / extent[axis]);
+        let bin = |s: u32| {
+            (((items[s as usize].centre[axis] - origin) * scale) as usize).min(BINS - 1)
+        };
+        // Per bin: the triangles' box, their centres' box, their count.
+        let mut bins = [(Bounds::EMPTY, Bounds::EMPTY, 0usize); BINS];
+        for &s in slots.iter() {
+            let b = &mut bins[bin(s)];
+            let item = &items[s as usize];
+            b.0.grow(&item.bounds);
+            b.1.add(item.centre);
+            b.2 += 1;
+        }
+        // Right of each bin boundary i (bins i..): boxes and counts.
+        let mut right = [(Bounds::EMPTY, Bounds::EMPTY, 0usize); BINS];
+        let mut acc = (Bounds::EMPTY, Bounds::EMPTY, 0usize);
+        for i in (1..BINS).rev() {
+            acc.0.grow(&bins[i].0);
+            acc.1.grow(&bins[i].1);
+            acc.2 += bins[i].2;
+            right[i] = acc;
+        }
+        // Cost of splitting after bin i: left area × count + right area × count.
+        let mut left = (Bounds::EMPTY, Bounds::EMPTY, 0usize);
+        let mut best: Option<(f64, usize, (Bounds, Bounds), (Bounds, Bounds))> = None;
+        for i in 0..BINS - 1 {
+            left.0.grow(&bins[i].0);
+            left.1.grow(&bins[i].1);
+            left.2 += bins[i].2;
+            let r = right[i + 1];
+            if left.2 == 0 || r.2 == 0 {
+                continue;
+            }
+            let cost = left.0.area() * left.2 as f64 + r.0.area() * r.2 as f64;
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, i, (left.0, left.1), (r.0, r.1)));
+            }
+        }
+        if let Some((_, last, l, r)) = best {
+            // Those in bins up to `last` first (in place; the same order every time).
+            let (mut i, mut j) = (0, slots.len());
+            while i < j {
+                if bin(slots[i]) <= last {
+                    i += 1;
+                } else {
+                    j -= 1;
+                    slots.swap(i, j);
+                }
+            }
+            split = Some((i, l, r));
+        }
+    }
+    let (mid, l, r) = split.unwrap_or_else(|| {
+        let mid = slots.len() / 2;
+        (
+            mid,
+            bounds_of(items, &slots[..mid]),
+            bounds_of(items, &slots[mid..]),
+        )
+    });
+    let first = nodes.len();
+    nodes.push(Node::EMPTY);
+    nodes.push(Node::EMPTY);
+    let (a, b) = slots.split_at_mut(mid);
+    build(nodes, first, items, a, offset, depth + 1, l.0, l.1);
+    build(nodes, first + 1, items, b, offset + mid, depth + 1, r.0, r.1);
+    nodes[at] = Node {
+        lo: all.lo(),
+        hi: all.hi(),
+        start: first as u32,
+        count: 0,
+    };
+}
+
 /// The squared distance from `p` to `node`'s box, rounded down a little so that a box is
 /// never skipped for rounding when a point in it is as near as the best one.
 fn box_distance_squared(p: DVec3, node: &Node) -> f64 {
-    let mut d2 = 0.0;
-    for k in 0..3 {
-        let (lo, hi) = (node.lo[k] as f64, node.hi[k] as f64);
-        let x = p[k];
-        let d = if x < lo {
-            lo - x
-        } else if x > hi {
-            x - hi
-        } else {
-            0.0
-        };
-        d2 += d * d;
-    }
-    d2 * (1.0 - 1e-12)
+    let (lo, hi) = (DVec3::from_array(node.lo), DVec3::from_array(node.hi));
+    let d = (lo - p).max(p - hi).max(DVec3::ZERO);
+    d.length_squared() * (1.0 - 1e-12)
 }
 
 /// The point of triangle `abc` nearest to `p`, with its barycentric coordinates: the
@@ -358,10 +491,22 @@ mod tests {
 
     #[test]
     fn the_tree_finds_what_every_triangle_finds() {
+        // A fan of 64 triangles through one axis, all with the same centroid (no split
+        // separates them: the tree halves their range instead).
+        let mut positions = vec![Vec3::Z];
+        let mut triangles = Vec::new();
+        for k in 0..64 {
+            let a = k as f32 / 64.0 * std::f32::consts::PI;
+            let u = Vec3::new(a.cos(), a.sin(), 0.0);
+            positions.extend([u, -u]);
+            triangles.push([0, 2 * k + 1, 2 * k + 2]);
+        }
+        let fan = Mesh::from_triangles(positions, triangles).unwrap();
         for mesh in [
             shapes::icosphere(1.0, 3),
             shapes::bumpy_blob(2),
             shapes::grid(9, 5),
+            fan,
         ] {
             let index = SurfaceIndex::new(&mesh).unwrap();
             for p in points(&mesh, 400) {
