@@ -34,6 +34,8 @@ import tempfile
 import time
 
 RATIOS = "1,0.5,0.25,0.125,0.0625"
+# Relative to the diagonal: full-measure values under this are rounding, left out of the bars.
+FLOOR = 1e-6
 
 
 def timed(cmd):
@@ -113,7 +115,8 @@ def main():
 
     if a.bars:
         print("Error bars, scaled against full (largest |relative difference| over the 4 "
-              "measured levels; negative = scaled under full):\n")
+              "measured levels, where the full value is at least 1e-6 of the diagonal; "
+              "negative = scaled under full):\n")
         print("| mesh | triangles | Hausdorff | RMS | mean | measure s scaled / full |")
         print("|---|---|---|---|---|---|")
         for mesh in a.bars:
@@ -128,7 +131,9 @@ def main():
                 secs[1] += mf["measure_seconds"]
                 for ls, lf in zip(ms["levels"], mf["levels"]):
                     for k in worst:
-                        if lf[k] > 0:
+                        # Below FLOOR the values are the f32 rounding of the positions (a
+                        # level that keeps the input's surface): their ratio means nothing.
+                        if lf[k] >= FLOOR:
                             d = ls[k] / lf[k] - 1
                             if abs(d) > abs(worst[k]):
                                 worst[k] = d
