@@ -216,8 +216,11 @@ struct Item {
     centre: Vec3A,
 }
 
+/// One side of a split: the box of its triangles and the box of their centres.
+type Side = (Bounds, Bounds);
+
 /// The bounds of `slots`' triangles and of their centres.
-fn bounds_of(items: &[Item], slots: &[u32]) -> (Bounds, Bounds) {
+fn bounds_of(items: &[Item], slots: &[u32]) -> Side {
     let (mut all, mut centres) = (Bounds::EMPTY, Bounds::EMPTY);
     for &s in slots {
         let item = &items[s as usize];
@@ -267,9 +270,8 @@ fn build(
     let mut split = None;
     if extent[axis] > 0.0 && depth < SAH_DEPTH {
         let (origin, scale) = (centres.lo[axis], BINS as f32 / extent[axis]);
-        let bin = |s: u32| {
-            (((items[s as usize].centre[axis] - origin) * scale) as usize).min(BINS - 1)
-        };
+        let bin =
+            |s: u32| (((items[s as usize].centre[axis] - origin) * scale) as usize).min(BINS - 1);
         // Per bin: the triangles' box, their centres' box, their count.
         let mut bins = [(Bounds::EMPTY, Bounds::EMPTY, 0usize); BINS];
         for &s in slots.iter() {
@@ -290,7 +292,8 @@ fn build(
         }
         // Cost of splitting after bin i: left area × count + right area × count.
         let mut left = (Bounds::EMPTY, Bounds::EMPTY, 0usize);
-        let mut best: Option<(f64, usize, (Bounds, Bounds), (Bounds, Bounds))> = None;
+        // (cost, last bin on the left, left boxes, right boxes)
+        let mut best: Option<(f64, usize, Side, Side)> = None;
         for i in 0..BINS - 1 {
             left.0.grow(&bins[i].0);
             left.1.grow(&bins[i].1);
@@ -331,7 +334,16 @@ fn build(
     nodes.push(Node::EMPTY);
     let (a, b) = slots.split_at_mut(mid);
     build(nodes, first, items, a, offset, depth + 1, l.0, l.1);
-    build(nodes, first + 1, items, b, offset + mid, depth + 1, r.0, r.1);
+    build(
+        nodes,
+        first + 1,
+        items,
+        b,
+        offset + mid,
+        depth + 1,
+        r.0,
+        r.1,
+    );
     nodes[at] = Node {
         lo: all.lo(),
         hi: all.hi(),
@@ -400,7 +412,11 @@ fn closest_on_triangle(p: DVec3, [a, b, c]: &[DVec3; 3]) -> (DVec3, [f64; 3]) {
                 barycentric[j] = t;
                 (s + d * t, barycentric)
             })
-            .min_by(|x, y| (p - x.0).length_squared().total_cmp(&(p - y.0).length_squared()))
+            .min_by(|x, y| {
+                (p - x.0)
+                    .length_squared()
+                    .total_cmp(&(p - y.0).length_squared())
+            })
             .expect("three edges");
     }
     let (v, w) = (vb / sum, vc / sum);

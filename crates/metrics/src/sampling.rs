@@ -453,24 +453,52 @@ fn morton_order(samples: &[Sample]) -> Vec<usize> {
 
 /// Every edge of `mesh` (`v[0] < v[1]`) with the first triangle that has it, sorted by the
 /// vertex pair: `Mesh::topology`'s edges and their first faces, without the rest of the
-/// topology (a list of faces per edge was most of the cost of sampling a level).
+/// topology (a list of faces per edge was most of the cost of sampling a level) and without
+/// a sort of all the half-edges.
 fn edges_with_first_face(mesh: &Mesh) -> Vec<([u32; 2], u32)> {
-    let mut half: Vec<(u64, u32)> = Vec::with_capacity(mesh.triangle_count() * 3);
-    for (f, t) in mesh.triangles().iter().enumerate() {
-        // A triangle that repeats a position has no edges (as in `Mesh::topology`).
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            continue;
-        }
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            half.push(((a.min(b) as u64) << 32 | a.max(b) as u64, f as u32));
+    // Each half-edge goes into the bucket of its smaller end (a counting sort), with the
+    // other end and its face; faces arrive in increasing order, so sorting each small bucket
+    // by (other end, face) orders the whole list by vertex pair, then face.
+    let collapsed = |t: &[u32; 3]| t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+    let halves = |t: &[u32; 3]| {
+        let t = *t;
+        (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])))
+    };
+    let n = mesh.vertex_count();
+    let mut start = vec![0u32; n + 1];
+    // A triangle that repeats a position has no edges (as in `Mesh::topology`).
+    for t in mesh.triangles().iter().filter(|t| !collapsed(t)) {
+        for (a, _) in halves(t) {
+            start[a as usize + 1] += 1;
         }
     }
-    half.sort_unstable();
-    half.dedup_by_key(|h| h.0);
-    half.into_iter()
-        .map(|(key, f)| ([(key >> 32) as u32, key as u32], f))
-        .collect()
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut half = vec![(0u32, 0u32); start[n] as usize];
+    for (f, t) in mesh.triangles().iter().enumerate() {
+        if collapsed(t) {
+            continue;
+        }
+        for (a, b) in halves(t) {
+            half[fill[a as usize] as usize] = (b, f as u32);
+            fill[a as usize] += 1;
+        }
+    }
+    let mut edges = Vec::with_capacity(half.len() / 2 + 1);
+    for a in 0..n {
+        let row = &mut half[start[a] as usize..start[a + 1] as usize];
+        row.sort_unstable();
+        let mut last = None;
+        for &(b, f) in row.iter() {
+            if last != Some(b) {
+                last = Some(b);
+                edges.push(([a as u32, b], f));
+            }
+        }
+    }
+    edges
 }
 
 fn sample_edges(mesh: &Mesh, count: usize, samples: &mut Vec<Sample>) {
