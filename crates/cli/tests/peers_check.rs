@@ -11,6 +11,11 @@
 //! * at most fast-simplification's, with `preserve_border=True` and with its defaults (on a
 //!   closed mesh the two are the same run twice).
 //!
+//! Distances below [`RESOLUTION`] of the diagonal are rounding: the outputs are f32 positions,
+//! so two exact reproductions of a flat face (the cube's, say) differ by a few ulps whichever
+//! tool made them, and a ratio between two such values says nothing. Such a value passes a
+//! bound whatever the peer's; any distance above it is held to the bound in full.
+//!
 //! A case where curvlod genuinely loses is not hidden by a looser bound: it is listed in
 //! [`KNOWN_LOSSES`] with the measured numbers and the reason, printed on every run, and the
 //! test fails when a listed loss no longer happens, so that the list stays true.
@@ -29,6 +34,11 @@ use support::{repo, skip};
 
 /// Distances compare's at most this factor over the better pymeshlab setting.
 const PYMESHLAB_FACTOR: f64 = 1.1;
+
+/// The rounding level of a distance, as a fraction of the bounding-box diagonal: a few f32
+/// ulps of coordinates as large as the diagonal (2⁻²⁴ ≈ 6·10⁻⁸ each). Below it a distance is
+/// indistinguishable from zero (see the module doc).
+const RESOLUTION: f64 = 1e-6;
 
 /// Random samples per surface: fewer than compare's default, to keep the test short; the
 /// vertices and edge samples still pin the maxima.
@@ -56,26 +66,6 @@ struct KnownLoss {
 
 /// Every loss measured so far (see BENCHMARKS.md, "Peer comparison").
 const KNOWN_LOSSES: &[KnownLoss] = &[
-    KnownLoss {
-        mesh: "cube",
-        ratio: 0.05,
-        method: "curvlod-plain",
-        measure: "hausdorff",
-        bounds: &["1.1 x best pymeshlab"],
-        curvlod_percent: 1e-05,
-        bound_percent: 0.0,
-        reason: "flat faces: the peers measure 0 of the diagonal, curvlod 1e-7. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); at this level a few of its triangles (QEM costs are all 0 on a flat face) are thin enough for the metric's rounding, or a cut across an edge, to show. A loss by the letter only",
-    },
-    KnownLoss {
-        mesh: "cube",
-        ratio: 0.05,
-        method: "curvlod-curvature",
-        measure: "hausdorff",
-        bounds: &["1.1 x best pymeshlab"],
-        curvlod_percent: 1e-05,
-        bound_percent: 0.0,
-        reason: "flat faces: the peers measure 0 of the diagonal, curvlod 1e-7. curvlod's vertices are exactly on the cube's planes (checked on `simplify builtin:cube --ratio 0.25`); at this level a few of its triangles (QEM costs are all 0 on a flat face) are thin enough for the metric's rounding, or a cut across an edge, to show. A loss by the letter only",
-    },
     KnownLoss {
         mesh: "open-sheet",
         ratio: 0.25,
@@ -328,14 +318,15 @@ fn curvlod_levels_are_as_close_as_the_peers_at_the_same_triangle_counts() {
                             .map(|p| value(p, ratio, measure))
                             .fold(f64::INFINITY, f64::min)
                             * bound.factor;
+                        let loses = ours > limit.max(RESOLUTION);
                         table.push_str(&format!(
                             "{name:12} {ratio:5}  {method:18} {measure:9} {:9.5} {:9.5}  {}{}\n",
                             ours * 100.0,
                             limit * 100.0,
                             bound.name,
-                            if ours > limit { "  LOSES" } else { "" }
+                            if loses { "  LOSES" } else { "" }
                         ));
-                        if ours > limit {
+                        if loses {
                             lost.push((bound.name, limit));
                         }
                     }

@@ -3,9 +3,9 @@
 //! Both surfaces are sampled (every vertex, points spread evenly along the edges, and
 //! area-weighted random points from a fixed seed, as in Metro and MeshLab's Hausdorff filter:
 //! Cignoni, Rocchini, Scopigno, "Metro: measuring error on simplified surfaces", CGF 17(2),
-//! 1998), and each sample is projected onto the other surface through parry's BVH. Means and
-//! RMS are over the vertex and face samples, as MeshLab computes them; the edge samples only
-//! sharpen the max. From those projections:
+//! 1998), and each sample is projected onto the other surface through a bounding-volume
+//! hierarchy ([`SurfaceIndex`]). Means and RMS are over the vertex and face samples, as
+//! MeshLab computes them; the edge samples only sharpen the max. From those projections:
 //!
 //! * [`Distances`]: one-sided max (Hausdorff), mean and RMS distance both ways, and the
 //!   symmetric values, relative to the original's bounding-box diagonal on request;
@@ -222,15 +222,19 @@ impl<'a> Reference<'a> {
         }
         // Only the face points `sampling::adaptive` keeps are drawn: the prefix of the seeded
         // sequence, at the share of the full count that it keeps of the vertices too. Edge
-        // points are all drawn (they are cheap): the thinned ones are queried, and the others
-        // are there for the refinement near the max.
+        // points are drawn up to four times the budget: the thinned ones are queried, and the
+        // others are there for the refinement near the max (more would be sampled and sorted
+        // for nothing: the refinement queries at most the budget of them).
         let vertices = simplified.vertex_count();
         let factor = budget as f64 / vertices.max(self.options.samples).max(1) as f64;
-        let options = self.options.with_samples(if factor >= 1.0 {
-            self.options.samples
-        } else {
-            (self.options.samples as f64 * factor).ceil() as usize
-        });
+        let options = self
+            .options
+            .with_samples(if factor >= 1.0 {
+                self.options.samples
+            } else {
+                (self.options.samples as f64 * factor).ceil() as usize
+            })
+            .with_edge_samples(self.options.edge_samples.min(budget.saturating_mul(4)));
         let (index, samples) = rayon::join(
             || SurfaceIndex::new(simplified),
             || sample_surface(simplified, &options),

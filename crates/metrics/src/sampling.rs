@@ -451,28 +451,77 @@ fn morton_order(samples: &[Sample]) -> Vec<usize> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
+/// Every edge of `mesh` (`v[0] < v[1]`) with the first triangle that has it, sorted by the
+/// vertex pair: `Mesh::topology`'s edges and their first faces, without the rest of the
+/// topology (a list of faces per edge was most of the cost of sampling a level) and without
+/// a sort of all the half-edges.
+fn edges_with_first_face(mesh: &Mesh) -> Vec<([u32; 2], u32)> {
+    // Each half-edge goes into the bucket of its smaller end (a counting sort), with the
+    // other end and its face; faces arrive in increasing order, so sorting each small bucket
+    // by (other end, face) orders the whole list by vertex pair, then face.
+    let collapsed = |t: &[u32; 3]| t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+    let halves = |t: &[u32; 3]| {
+        let t = *t;
+        (0..3).map(move |k| (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])))
+    };
+    let n = mesh.vertex_count();
+    let mut start = vec![0u32; n + 1];
+    // A triangle that repeats a position has no edges (as in `Mesh::topology`).
+    for t in mesh.triangles().iter().filter(|t| !collapsed(t)) {
+        for (a, _) in halves(t) {
+            start[a as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut half = vec![(0u32, 0u32); start[n] as usize];
+    for (f, t) in mesh.triangles().iter().enumerate() {
+        if collapsed(t) {
+            continue;
+        }
+        for (a, b) in halves(t) {
+            half[fill[a as usize] as usize] = (b, f as u32);
+            fill[a as usize] += 1;
+        }
+    }
+    let mut edges = Vec::with_capacity(half.len() / 2 + 1);
+    for a in 0..n {
+        let row = &mut half[start[a] as usize..start[a + 1] as usize];
+        row.sort_unstable();
+        let mut last = None;
+        for &(b, f) in row.iter() {
+            if last != Some(b) {
+                last = Some(b);
+                edges.push(([a as u32, b], f));
+            }
+        }
+    }
+    edges
+}
+
 fn sample_edges(mesh: &Mesh, count: usize, samples: &mut Vec<Sample>) {
-    let edges = mesh.topology().edges;
+    let edges = edges_with_first_face(mesh);
     let length = |v: [u32; 2]| {
         (mesh.positions()[v[0] as usize] - mesh.positions()[v[1] as usize]).length() as f64
     };
-    let total: f64 = edges.iter().map(|e| length(e.v)).sum();
+    let total: f64 = edges.iter().map(|e| length(e.0)).sum();
     if total <= 0.0 || !total.is_finite() {
         return;
     }
-    for edge in &edges {
-        let n = (length(edge.v) / total * count as f64).round() as usize;
-        let t = edge.faces[0];
+    for &(v, t) in &edges {
+        let n = (length(v) / total * count as f64).round() as usize;
         let tri = mesh.triangles()[t as usize];
         let corner = |v: u32| {
             tri.iter()
                 .position(|&c| c == v)
                 .expect("an edge's face holds its ends")
         };
-        let (i, j) = (corner(edge.v[0]), corner(edge.v[1]));
+        let (i, j) = (corner(v[0]), corner(v[1]));
         let (a, b) = (
-            mesh.positions()[edge.v[0] as usize].as_dvec3(),
-            mesh.positions()[edge.v[1] as usize].as_dvec3(),
+            mesh.positions()[v[0] as usize].as_dvec3(),
+            mesh.positions()[v[1] as usize].as_dvec3(),
         );
         for k in 0..n {
             // Midpoints of n equal parts: evenly spaced, and never a vertex (those come first).
@@ -591,6 +640,25 @@ mod tests {
             let rebuilt = a * x.barycentric[0] + b * x.barycentric[1] + c * x.barycentric[2];
             assert!((rebuilt - x.point).length() < 1e-12);
         }
+    }
+
+    #[test]
+    fn edges_and_first_faces_are_the_topologys() {
+        // A mesh with a collapsed triangle, a non-manifold edge and a border.
+        let mut m = shapes::bumpy_blob(1);
+        let (positions, mut triangles) = (m.positions().to_vec(), m.triangles().to_vec());
+        triangles.push([0, 0, 1]);
+        triangles.push(triangles[3]);
+        triangles.swap(0, 5);
+        triangles.remove(7);
+        m = Mesh::from_triangles(positions, triangles).unwrap();
+        let expected: Vec<([u32; 2], u32)> = m
+            .topology()
+            .edges
+            .iter()
+            .map(|e| (e.v, e.faces[0]))
+            .collect();
+        assert_eq!(edges_with_first_face(&m), expected);
     }
 
     #[test]
