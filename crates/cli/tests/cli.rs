@@ -322,3 +322,36 @@ fn guidance_options_out_of_range_or_out_of_place_are_clear_errors() {
     assert!(stderr(&o).contains("--guidance"), "{}", stderr(&o));
     assert!(!glb.exists());
 }
+
+#[test]
+fn a_curvature_glb_shows_its_colours_on_a_matte_material() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sphere.glb");
+    let o = curvlod(&[
+        "curvature",
+        "builtin:sphere",
+        "--radius",
+        "0.1",
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&out).unwrap();
+    // GLB: a 12-byte header, then the JSON chunk's length, its type, and the JSON.
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let json: serde_json::Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
+    let materials = json["materials"].as_array().unwrap();
+    assert_eq!(materials.len(), 1, "{json}");
+    assert_eq!(
+        materials[0]["pbrMetallicRoughness"]["metallicFactor"], 0.0,
+        "glTF's default material is fully metallic and shows vertex colours black: {json}"
+    );
+    for primitive in json["meshes"][0]["primitives"].as_array().unwrap() {
+        assert_eq!(primitive["material"], 0, "{json}");
+        assert!(primitive["attributes"]["COLOR_0"].is_number(), "{json}");
+    }
+    // And it reads back.
+    let o = curvlod(&["info", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

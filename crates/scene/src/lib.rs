@@ -211,6 +211,24 @@ impl Scene {
         })
     }
 
+    /// A scene of one node holding `mesh` (see [`Scene::from_mesh`]) with one matte,
+    /// non-metallic material on every primitive, named `name`: the material for showing
+    /// vertex colours (curvature's), which glTF's default material (fully metallic) shows
+    /// nearly black without an environment map.
+    pub fn from_mesh_matte(mesh: &Mesh, name: &str) -> Result<Scene, MeshError> {
+        let material = serde_json::json!({
+            "name": name,
+            "pbrMetallicRoughness": { "metallicFactor": 0.0, "roughnessFactor": 1.0 }
+        });
+        let mut scene = Scene::from_mesh(mesh, vec![material])?;
+        for mesh in &mut scene.meshes {
+            for primitive in &mut mesh.primitives {
+                primitive.material = Some(0);
+            }
+        }
+        Ok(scene)
+    }
+
     /// Every mesh instance of the scene with its node's world transform, in depth-first order
     /// from the roots. A node reached twice (a malformed cycle) is visited once.
     pub fn instances(&self) -> Vec<(usize, Mat4)> {

@@ -245,7 +245,7 @@ fn write(path: &Path, mesh: &Mesh, field: &CurvatureField) -> anyhow::Result<()>
             let colored = mesh
                 .clone()
                 .with_position_colors(&curvlod_curvature::vertex_colors(field))?;
-            let scene = curvlod_io::Scene::from_mesh(&colored, Vec::new())?;
+            let scene = curvlod_io::Scene::from_mesh_matte(&colored, "curvature")?;
             curvlod_io::write_glb(path, &scene)?;
         }
     }

@@ -210,24 +210,12 @@ fn chain(file: &Path, samples: usize) -> anyhow::Result<Chain> {
     })
 }
 
-/// `mesh` with its curvature colours, as a scene of one node with the default material.
+/// `mesh` with its curvature colours, as a scene of one node with a matte material.
 fn curvature_scene(mesh: &Mesh) -> anyhow::Result<Scene> {
     let options = ControlSphereOptions::default();
     let field = control_sphere(mesh, &COLOR_RADII, &options)?;
     let colored = mesh.clone().with_position_colors(&vertex_colors(&field))?;
-    let mut scene = Scene::from_mesh(&colored, Vec::new())?;
-    // One matte material for every primitive: glTF's default material is fully metallic,
-    // which shows vertex colours nearly black without an environment.
-    scene.materials = vec![serde_json::json!({
-        "name": "curvature",
-        "pbrMetallicRoughness": { "metallicFactor": 0.0, "roughnessFactor": 1.0 }
-    })];
-    for mesh in &mut scene.meshes {
-        for primitive in &mut mesh.primitives {
-            primitive.material = Some(0);
-        }
-    }
-    Ok(scene)
+    Ok(Scene::from_mesh_matte(&colored, "curvature")?)
 }
 
 fn site(chains: Vec<Chain>, scripts: Option<[Vec<u8>; 2]>) -> anyhow::Result<Site> {
