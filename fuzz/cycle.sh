@@ -5,7 +5,9 @@
 # Corpora live in fuzz/corpus/<target>/ (not committed); the readers' corpora are seeded with
 # the small meshes of ../shared/meshes (or $CURVLOD_SHARED/meshes) and fuzz/seeds/<target>/.
 # Logs go to $FUZZ_LOGS (default fuzz/logs)/<target>.log, and one line per run to
-# $FUZZ_LOGS/runs.tsv: target, start, end (UTC), seconds, libFuzzer's exit code.
+# $FUZZ_LOGS/runs.tsv: target, start, end (UTC), seconds, libFuzzer's exit code. After each
+# run its saved timeouts are timed again on a plain release build (see `recheck`): only those
+# over 1 s of CPU there stay in artifacts/<target>/.
 set -uo pipefail
 cd "$(dirname "$0")"
 seconds=${1:-1800}
@@ -19,6 +21,11 @@ RUSTC_BOOTSTRAP=1 nice -n 19 cargo fuzz build -s none >>"$logs/build.log" 2>&1 |
     exit 1
 }
 bin=target/x86_64-unknown-linux-gnu/release
+nice -n 19 cargo build --release --target-dir target/replay --bins >>"$logs/build.log" 2>&1 || {
+    echo "the plain release build (target/replay) failed; see $logs/build.log" >&2
+    exit 1
+}
+replay=target/replay/release
 
 seed() {
     local t=$1 ext=${1#read_}
@@ -31,6 +38,28 @@ seed() {
     find "$shared" -type f -iname "*.$ext" -size -32k | while read -r f; do
         cp -n "$f" "corpus/$t/$(sha1sum "$f" | cut -c1-16).$ext"
     done
+}
+
+# A timeout saved by the niced, instrumented run is re-run here on a plain release build of the
+# same target (target/replay: no coverage instrumentation, which costs 2-5x) and timed in CPU
+# seconds, so that neither the load nor the instrumentation counts: one under 1 s is moved to
+# artifacts/<target>/spurious/ (kept for a look), one over it (or one that fails) is real and
+# stays. The count of real ones goes to the log.
+recheck() {
+    local t=$1 real=0 f cpu
+    mkdir -p "artifacts/$t/spurious"
+    for f in artifacts/"$t"/timeout-*; do
+        [ -e "$f" ] || continue
+        if (cd "cwd/$t" && /usr/bin/time -o ../../artifacts/.cpu -f '%U %S' \
+            "../../$replay/$t" -rss_limit_mb=2048 "../../$f") >/dev/null 2>&1 &&
+            cpu=$(awk '{print $1 + $2}' artifacts/.cpu) &&
+            awk -v c="$cpu" 'BEGIN {exit !(c < 1)}'; then
+            mv "$f" "artifacts/$t/spurious/"
+        else
+            real=$((real + 1))
+        fi
+    done
+    echo "recheck $t: $real timeout(s) over 1 s of CPU in a plain release build" >>"$logs/$t.log"
 }
 
 round=0
@@ -51,6 +80,7 @@ while [ "$rounds" = 0 ] || [ "$round" -lt "$rounds" ]; do
             -timeout=1 -fork=1 -ignore_timeouts=1 -artifact_prefix="../../artifacts/$t/" \
             -print_final_stats=1 "../../corpus/$t") >>"$logs/$t.log" 2>&1
         rc=$?
+        recheck "$t"
         printf '%s\t%s\t%s\t%s\t%s\n' "$t" "$start" "$(date -u +%FT%TZ)" "$(( $(date +%s) - s0 ))" "$rc" >>"$logs/runs.tsv"
     done
     round=$((round + 1))
