@@ -34,6 +34,7 @@ mod normals;
 mod quality;
 mod sampling;
 pub mod screen;
+mod texture;
 
 use curvlod_mesh::Mesh;
 use serde::Serialize;
@@ -44,6 +45,7 @@ pub use nearest::{Nearest, SurfaceIndex};
 pub use normals::NormalDeviation;
 pub use quality::{min_angle_degrees, triangle_quality, TriangleQuality, SLIVER_DEGREES};
 pub use sampling::{sample_surface, Sample, SampleKind};
+pub use texture::{texture_deviation, TextureDeviation};
 
 /// What can go wrong when measuring.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

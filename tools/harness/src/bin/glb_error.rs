@@ -4,6 +4,13 @@
 //! in the scene tree) is compared with the original's: symmetric Hausdorff, RMS and mean
 //! distance relative to the original's bounding-box diagonal, the full sample set.
 //!
+//! When both have texture coordinates, also the texture deviation (`curvlod_metrics::
+//! texture_deviation`: how far each texel of the file lies from where the original shows it,
+//! relative to the diagonal; `texture_max`, `texture_rms`, and `off_atlas`, the share of the
+//! file's samples whose UV the original's atlas does not cover). UVs are compared as stored:
+//! for quantized files (KHR_texture_transform) the numbers mean nothing, so compare
+//! unquantized ones.
+//!
 //! `cargo run --release -p curvlod-harness --bin glb_error -- ORIGINAL FILE...` prints one JSON object per
 //! FILE, one per line. Used by peers/gltfpack_bench.py.
 
@@ -34,7 +41,11 @@ fn run(args: &[String]) -> anyhow::Result<()> {
         let d = Comparison::new(&original, &mesh, &options)?
             .distances()
             .symmetric_relative();
+        let texture = curvlod_metrics::texture_deviation(&original, &mesh, &options);
         let line = serde_json::json!({
+            "texture_max": texture.map(|t| t.distances.max),
+            "texture_rms": texture.map(|t| t.distances.rms),
+            "off_atlas": texture.map(|t| t.off_atlas as f64 / t.samples.max(1) as f64),
             "file": file,
             "bytes": std::fs::metadata(file)?.len(),
             "triangles": mesh.triangle_count(),
