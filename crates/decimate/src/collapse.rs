@@ -87,8 +87,8 @@ impl State<'_> {
                     self.lists.remove(x, f);
                 }
             }
+            self.live -= self.weight(f);
             self.tris[f as usize] = [DEAD; 3];
-            self.live -= 1;
         }
     }
 
@@ -136,6 +136,23 @@ impl State<'_> {
                 *o = *v as f32;
             }
             self.record.push_pair(wr as u32, wk as u32, &s.values_f32);
+        }
+        if self.twins.parent.is_empty() {
+            return;
+        }
+        // The twin wedges follow, with the kept wedges' final attributes.
+        for &[wr, wk] in &plan.pairs[..plan.npairs] {
+            if let Some(attr) = &self.attr {
+                attr.layout.gather(&attr.out, wk as usize, &mut s.values);
+            }
+            for (o, v) in s.values_f32.iter_mut().zip(&s.values) {
+                *o = *v as f32;
+            }
+            let values = std::mem::take(&mut s.values_f32);
+            let mut buf = std::mem::take(&mut s.twin_values);
+            self.merge_twin_wedges(wr, wk, &values, &mut buf);
+            s.values_f32 = values;
+            s.twin_values = buf;
         }
     }
 }

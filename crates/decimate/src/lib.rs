@@ -45,12 +45,14 @@ mod engine;
 mod greedy;
 mod guidance;
 mod kinds;
+mod orient;
 mod passes;
 mod quadric;
 mod queue;
 mod record;
 mod setup;
 mod state;
+mod twins;
 mod validity;
 
 pub use curvlod_mesh::Progress;
@@ -526,6 +528,15 @@ pub struct SimplifyReport {
     /// [`Seams::Permissive`], where strict seams ran out under [`Seams::Auto`] (levels above it
     /// are strict), `None` when every collapse kept the seams.
     pub permissive_from: Option<usize>,
+    /// Input triangles turned over for the simplification so that their component is wound
+    /// consistently (each is written back with its input winding).
+    pub reoriented: usize,
+    /// Input triangles that are the back side of another over the same three positions (the
+    /// opposite winding): the two are simplified as one surface and both written back.
+    pub double_sided: usize,
+    /// Input triangles that duplicate another over the same three positions with the same
+    /// winding: simplified with it and written back with it.
+    pub duplicates: usize,
 }
 
 /// The output of [`simplify`].

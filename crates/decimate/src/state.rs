@@ -15,6 +15,7 @@ use crate::attributes::{assemble, Layout};
 use crate::kinds::VertexKind;
 use crate::quadric::Quadric;
 use crate::record::CollapseRecord;
+use crate::twins::Twins;
 use crate::{
     target_triangles, DecimateError, GuidanceForm, Simplified, SimplifyOptions, SimplifyReport,
     StopReason,
@@ -78,6 +79,10 @@ pub(crate) struct State<'m> {
     pub(crate) permissive: bool,
     /// The live triangle count when collapses started crossing seams.
     pub(crate) permissive_from: Option<usize>,
+    /// Which triangles [`crate::orient`] turned over (empty when none).
+    pub(crate) turned: Vec<bool>,
+    /// The twin triangles set aside ([`crate::twins`]).
+    pub(crate) twins: Twins,
 }
 
 impl<'m> State<'m> {
@@ -105,12 +110,19 @@ impl<'m> State<'m> {
             }
         }
         let use_attributes = o.attributes && !mesh.attributes().is_empty();
-        let corners = if use_attributes {
+        let mut corners = if use_attributes {
             mesh.corners().to_vec()
         } else {
             Vec::new()
         };
+        let normals = if use_attributes {
+            mesh.attributes().normals.as_deref()
+        } else {
+            None
+        };
+        let twins = Twins::find(&mut tris, &corners, normals, mesh.wedge_count());
         let lists = FaceLists::build(n, &tris);
+        let turned = crate::orient::orient(&mut tris, &mut corners, &lists);
         let target = target_triangles(o.target, mesh.triangle_count());
         let mut state = State {
             mesh,
@@ -149,6 +161,8 @@ impl<'m> State<'m> {
             permissive: o.seams == crate::Seams::Permissive,
             permissive_from: (o.seams == crate::Seams::Permissive).then_some(live),
             pos,
+            turned,
+            twins,
         };
         state.classify_all(o);
         state.init_quadrics(o.boundary_weight as f64);
@@ -158,6 +172,11 @@ impl<'m> State<'m> {
         let channels = state.attr.as_ref().map_or(0, |a| a.channels);
         state.record = CollapseRecord::new(mesh.triangle_count(), use_attributes, channels);
         state
+    }
+
+    /// How many output triangles live triangle `f` stands for (itself and its twins).
+    pub(crate) fn weight(&self, f: u32) -> usize {
+        self.twins.weight.get(f as usize).map_or(1, |&w| w as usize)
     }
 
     /// The live triangles at `v`.
@@ -235,6 +254,45 @@ impl<'m> State<'m> {
         }
     }
 
+    /// Every surviving input triangle in input order, with its input winding: its index, its
+    /// positions and its wedges (its positions again without attributes). A twin follows its
+    /// primary ([`crate::twins`]).
+    fn output_faces(&self) -> Vec<(usize, [u32; 3], [u32; 3])> {
+        let use_wedges = !self.corners.is_empty();
+        let turned = |f: usize| self.turned.get(f).copied().unwrap_or(false);
+        let current = |f: usize| {
+            let t = crate::orient::unturn(self.tris[f], turned(f));
+            let c = if use_wedges {
+                crate::orient::unturn(self.corners[f], turned(f))
+            } else {
+                t
+            };
+            (t, c)
+        };
+        let mut twins = self.twins.twins.iter().peekable();
+        let mut out = Vec::with_capacity(self.live);
+        for f in 0..self.tris.len() {
+            if let Some(tw) = twins.next_if(|tw| tw.face as usize == f) {
+                let p = tw.primary as usize;
+                if self.tris[p][0] == DEAD {
+                    continue;
+                }
+                let (pt, _) = current(p);
+                let t = tw.map.map(|i| pt[i as usize]);
+                let c = if use_wedges {
+                    self.mesh.corners()[f].map(|w| self.twins.find_wedge(w))
+                } else {
+                    t
+                };
+                out.push((f, t, c));
+            } else if self.tris[f][0] != DEAD {
+                let (t, c) = current(f);
+                out.push((f, t, c));
+            }
+        }
+        out
+    }
+
     /// The output mesh and the report.
     pub(crate) fn finish(self, blocked: crate::Refusals) -> Result<Simplified, DecimateError> {
         let stop = if self.live <= self.target {
@@ -246,18 +304,12 @@ impl<'m> State<'m> {
         } else {
             StopReason::NothingCollapsible
         };
-        let use_wedges = !self.corners.is_empty();
-        let faces = self
-            .tris
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| t[0] != DEAD)
-            .map(|(f, &t)| (f, t, if use_wedges { self.corners[f] } else { t }));
+        let faces = self.output_faces();
         let mesh = assemble(
             self.mesh,
             &self.out_pos,
             self.attr.as_ref().map(|a| &a.out),
-            faces,
+            faces.into_iter(),
         )?;
         Ok(Simplified {
             report: SimplifyReport {
@@ -270,6 +322,9 @@ impl<'m> State<'m> {
                 refused: self.refused,
                 permissive_from: self.permissive_from,
                 blocked,
+                reoriented: self.turned.iter().filter(|&&t| t).count(),
+                double_sided: self.twins.double_sided,
+                duplicates: self.twins.duplicates,
             },
             mesh,
             record: self.record,

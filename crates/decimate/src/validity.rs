@@ -54,6 +54,8 @@ pub(crate) struct Scratch {
     pub(crate) values_f32: Vec<f32>,
     /// One merged wedge attribute quadric (the UV chart check).
     pub(crate) merged: Vec<f64>,
+    /// A twin wedge's attributes ([`crate::twins`]).
+    pub(crate) twin_values: Vec<f32>,
 }
 
 impl Scratch {
@@ -120,7 +122,7 @@ impl State<'_> {
         s.faces_k.extend_from_slice(self.faces(k));
         // The triangles on the edge and their apexes.
         let mut apex = [DEAD; 2];
-        let mut shared = 0;
+        let (mut shared, mut removed) = (0, 0);
         for &f in &s.faces_r {
             let t = self.tris[f as usize];
             if t.contains(&k) {
@@ -128,12 +130,13 @@ impl State<'_> {
                     apex[shared] = t[3 - slot(&t, r) - slot(&t, k)];
                 }
                 shared += 1;
+                removed += self.weight(f);
             }
         }
         if shared == 0 {
             return Err(Refusal::Invalid(Blocker::LinkCondition));
         }
-        if self.live < self.target + shared {
+        if self.live < self.target + removed {
             return Err(Refusal::Overshoot);
         }
         if plan.error_sq > self.max_error_sq {

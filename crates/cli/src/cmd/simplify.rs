@@ -94,6 +94,12 @@ struct Report {
     seams: super::SeamsArg,
     /// Where collapses started crossing seams, if they did.
     permissive_from: Option<usize>,
+    /// Triangles turned over to wind their component consistently (written back as they were).
+    reoriented: usize,
+    /// Back sides of other triangles, simplified with them and written back.
+    double_sided: usize,
+    /// Duplicates of other triangles, simplified with them and written back.
+    duplicates: usize,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -225,6 +231,9 @@ fn report(
         engine: args.engine,
         seams: args.seams,
         permissive_from: r.permissive_from,
+        reoriented: r.reoriented,
+        double_sided: r.double_sided,
+        duplicates: r.duplicates,
         curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,
