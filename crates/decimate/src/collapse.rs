@@ -88,6 +88,7 @@ impl State<'_> {
                 }
             }
             self.live -= self.weight(f);
+            self.live_twins -= self.weight(f) - 1;
             self.tris[f as usize] = [DEAD; 3];
         }
     }

@@ -29,7 +29,10 @@
 //! module each: the shared state and its set-up (`state`, `setup`), the per-position triangle
 //! lists (`adjacency`), costing a candidate (`candidate`), the validity checks (`validity`),
 //! performing a collapse (`collapse`) and the record (`record`); `greedy` and `passes` hold
-//! only their own order and bookkeeping. For the same input and options, either engine's
+//! only their own order and bookkeeping. Before either runs, triangles over the same three
+//! positions (back-to-back sheets, duplicates) are set aside to follow their first copy
+//! (`twins`), and inconsistently wound components are wound consistently for the run
+//! (`orient`); the output writes every triangle back with its input winding. For the same input and options, either engine's
 //! output is the same at any thread count.
 //!
 //! What this crate is not for: reading or writing files, computing curvature, measuring

@@ -140,8 +140,8 @@ impl Passes {
         let pass = self.pass;
         // The limit and the pass's share depend on the mesh, not on the target, so that the
         // run to a coarse target passes through the run to a finer one (the record's levels
-        // are direct runs).
-        let live = st.live;
+        // are direct runs). Twins ([`crate::twins`]) play no part either.
+        let live = st.live_primaries();
         let cap = self
             .candidates
             .get(live / LIMIT_RANK)

@@ -83,6 +83,8 @@ pub(crate) struct State<'m> {
     pub(crate) turned: Vec<bool>,
     /// The twin triangles set aside ([`crate::twins`]).
     pub(crate) twins: Twins,
+    /// How many of `live` are twins (of live primaries).
+    pub(crate) live_twins: usize,
 }
 
 impl<'m> State<'m> {
@@ -162,6 +164,7 @@ impl<'m> State<'m> {
             permissive_from: (o.seams == crate::Seams::Permissive).then_some(live),
             pos,
             turned,
+            live_twins: twins.twins.len(),
             twins,
         };
         state.classify_all(o);
@@ -177,6 +180,11 @@ impl<'m> State<'m> {
     /// How many output triangles live triangle `f` stands for (itself and its twins).
     pub(crate) fn weight(&self, f: u32) -> usize {
         self.twins.weight.get(f as usize).map_or(1, |&w| w as usize)
+    }
+
+    /// The live triangles the engines see (`live` without the twins).
+    pub(crate) fn live_primaries(&self) -> usize {
+        self.live - self.live_twins
     }
 
     /// The live triangles at `v`.
