@@ -122,8 +122,11 @@ impl<'m> State<'m> {
         } else {
             None
         };
-        let twins = Twins::find(&mut tris, &corners, normals, mesh.wedge_count());
-        let lists = FaceLists::build(n, &tris);
+        let mut lists = FaceLists::build(n, &tris);
+        let twins = Twins::find(&mut tris, &lists, &corners, normals, mesh.wedge_count());
+        if !twins.twins.is_empty() {
+            lists = FaceLists::build(n, &tris);
+        }
         let turned = crate::orient::orient(&mut tris, &mut corners, &lists);
         let target = target_triangles(o.target, mesh.triangle_count());
         let mut state = State {

@@ -16,9 +16,7 @@
 //! wedge's new attributes, the normal negated where the twin's normal pointed away from the
 //! primary's in the input. A twin wedge that a primary also uses is already the primary's.
 
-use std::collections::HashMap;
-
-use crate::adjacency::DEAD;
+use crate::adjacency::{FaceLists, DEAD};
 use crate::state::State;
 
 /// One twin triangle: its index, its primary, and for each of its slots the primary's slot over
@@ -65,37 +63,38 @@ fn reversed(a: [u32; 3], b: [u32; 3]) -> bool {
 }
 
 impl Twins {
-    /// Finds the twins among the live triangles of `tris` (dead ones are `[DEAD; 3]`) and marks
-    /// them dead there. `corners` are the triangles' wedges (empty without attributes),
-    /// `normals` the wedges' normals if the mesh has them.
+    /// Finds the twins among the live triangles of `tris` (dead ones are `[DEAD; 3]`, `lists`
+    /// their per-position lists) and marks them dead there. `corners` are the triangles' wedges
+    /// (empty without attributes), `normals` the wedges' normals if the mesh has them.
     pub(crate) fn find(
         tris: &mut [[u32; 3]],
+        lists: &FaceLists,
         corners: &[[u32; 3]],
         normals: Option<&[curvlod_mesh::Vec3]>,
         wedge_count: usize,
     ) -> Twins {
-        let mut first: HashMap<[u32; 3], u32> = HashMap::new();
+        let same = |a: &[u32; 3], b: &[u32; 3]| a.iter().all(|v| b.contains(v));
         let mut twins = Vec::new();
         for (f, t) in tris.iter().enumerate() {
             if t[0] == DEAD {
                 continue;
             }
-            let mut key = *t;
-            key.sort_unstable();
-            match first.get(&key) {
-                None => {
-                    first.insert(key, f as u32);
-                }
-                Some(&p) => {
-                    let pt = tris[p as usize];
-                    let map = t.map(|v| (0..3).find(|&i| pt[i] == v).unwrap_or(0) as u8);
-                    twins.push(Twin {
-                        face: f as u32,
-                        primary: p,
-                        map,
-                    });
-                }
-            }
+            // The lists are in increasing triangle order: the first match is the primary.
+            let Some(&p) = lists
+                .faces(t[0])
+                .iter()
+                .take_while(|&&g| (g as usize) < f)
+                .find(|&&g| same(&tris[g as usize], t))
+            else {
+                continue;
+            };
+            let pt = tris[p as usize];
+            let map = t.map(|v| (0..3).find(|&i| pt[i] == v).unwrap_or(0) as u8);
+            twins.push(Twin {
+                face: f as u32,
+                primary: p,
+                map,
+            });
         }
         if twins.is_empty() {
             return Twins::default();
@@ -224,7 +223,8 @@ mod tests {
     #[test]
     fn back_sides_and_duplicates_are_told_apart_and_counted_on_their_primary() {
         let mut tris = vec![[0, 1, 2], [2, 1, 0], [1, 2, 0], [1, 2, 3], [DEAD; 3]];
-        let t = Twins::find(&mut tris, &[], None, 4);
+        let lists = FaceLists::build(4, &tris);
+        let t = Twins::find(&mut tris, &lists, &[], None, 4);
         assert_eq!((t.double_sided, t.duplicates), (1, 1));
         assert_eq!(t.weight, vec![3, 0, 0, 1, 1]);
         assert_eq!(tris[1], [DEAD; 3]);
@@ -238,7 +238,8 @@ mod tests {
     #[test]
     fn no_twins_no_state() {
         let mut tris = vec![[0, 1, 2], [0, 2, 3]];
-        let t = Twins::find(&mut tris, &[], None, 4);
+        let lists = FaceLists::build(4, &tris);
+        let t = Twins::find(&mut tris, &lists, &[], None, 4);
         assert!(t.twins.is_empty() && t.weight.is_empty());
     }
 }
