@@ -174,7 +174,13 @@ impl State<'_> {
     /// record holds them): the merge is followed, and the twin wedges mirroring `wr` merge into
     /// those mirroring `wk` (or into `wk`), every one of them taking `wk`'s new attributes (the
     /// normal negated where it faces the other way), each pair recorded.
-    pub(crate) fn merge_twin_wedges(&mut self, wr: u32, wk: u32, values: &[f32], buf: &mut Vec<f32>) {
+    pub(crate) fn merge_twin_wedges(
+        &mut self,
+        wr: u32,
+        wk: u32,
+        values: &[f32],
+        buf: &mut Vec<f32>,
+    ) {
         let twins = &mut self.twins;
         if twins.parent.is_empty() {
             return;

@@ -94,7 +94,13 @@ fn sheet_one_and_two_sided(n: usize) -> (Mesh, Mesh) {
     let mut two = MeshBuilder::new();
     two.add_vertices(&p);
     two.add_vertices(&p);
-    two.set_normals(normals.iter().copied().chain(normals.iter().map(|&v| -v)).collect());
+    two.set_normals(
+        normals
+            .iter()
+            .copied()
+            .chain(normals.iter().map(|&v| -v))
+            .collect(),
+    );
     let back = p.len() as u32;
     two.add_triangles(
         tris.iter()
@@ -181,7 +187,10 @@ fn a_sphere_with_every_third_face_turned_simplifies_like_the_consistent_one() {
         let r = &out.report;
         assert_eq!(r.stop, StopReason::TargetReached, "{r:?}");
         assert_eq!(r.triangles, good.report.triangles);
-        assert_eq!(r.reoriented, (0..sphere.triangle_count()).filter(|&f| turn(f)).count());
+        assert_eq!(
+            r.reoriented,
+            (0..sphere.triangle_count()).filter(|&f| turn(f)).count()
+        );
         // The same triangles, each with its input winding: some turned, the rest as they were.
         let mut as_input = 0;
         for f in 0..r.triangles {
@@ -252,7 +261,11 @@ fn the_double_sided_office_chair_simplifies_like_its_front() {
         let r = &out.report;
         assert!(r.double_sided >= n / 2, "{r:?}");
         // Both sides of what the one-sided chair keeps, at least as far down.
-        assert!(r.triangles <= 2 * one.report.triangles + 2, "{r:?} vs {:?}", one.report);
+        assert!(
+            r.triangles <= 2 * one.report.triangles + 2,
+            "{r:?} vs {:?}",
+            one.report
+        );
         assert!(r.triangles < two.triangle_count() / 5, "{r:?}");
     });
 }
