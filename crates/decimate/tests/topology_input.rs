@@ -127,7 +127,7 @@ fn a_double_sided_sheet_simplifies_as_its_front_and_writes_both_sides() {
         // The front half is the one-sided run, bit for bit; the back half its mirror.
         let (k, m) = (single.mesh.triangle_count(), &out.mesh);
         assert_eq!(m.triangle_count(), 2 * k);
-        assert_eq!(&m.positions()[..], single.mesh.positions());
+        assert_eq!(m.positions(), single.mesh.positions());
         assert_eq!(&m.triangles()[..k], single.mesh.triangles());
         let (fronts, backs) = (single.mesh.attributes(), m.attributes());
         let (nf, nb) = (
