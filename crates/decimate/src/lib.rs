@@ -29,7 +29,10 @@
 //! module each: the shared state and its set-up (`state`, `setup`), the per-position triangle
 //! lists (`adjacency`), costing a candidate (`candidate`), the validity checks (`validity`),
 //! performing a collapse (`collapse`) and the record (`record`); `greedy` and `passes` hold
-//! only their own order and bookkeeping. For the same input and options, either engine's
+//! only their own order and bookkeeping. Before either runs, triangles over the same three
+//! positions (back-to-back sheets, duplicates) are set aside to follow their first copy
+//! (`twins`), and inconsistently wound components are wound consistently for the run
+//! (`orient`); the output writes every triangle back with its input winding. For the same input and options, either engine's
 //! output is the same at any thread count.
 //!
 //! What this crate is not for: reading or writing files, computing curvature, measuring
@@ -45,12 +48,14 @@ mod engine;
 mod greedy;
 mod guidance;
 mod kinds;
+mod orient;
 mod passes;
 mod quadric;
 mod queue;
 mod record;
 mod setup;
 mod state;
+mod twins;
 mod validity;
 
 pub use curvlod_mesh::Progress;
@@ -526,6 +531,15 @@ pub struct SimplifyReport {
     /// [`Seams::Permissive`], where strict seams ran out under [`Seams::Auto`] (levels above it
     /// are strict), `None` when every collapse kept the seams.
     pub permissive_from: Option<usize>,
+    /// Input triangles turned over for the simplification so that their component is wound
+    /// consistently (each is written back with its input winding).
+    pub reoriented: usize,
+    /// Input triangles that are the back side of another over the same three positions (the
+    /// opposite winding): the two are simplified as one surface and both written back.
+    pub double_sided: usize,
+    /// Input triangles that duplicate another over the same three positions with the same
+    /// winding: simplified with it and written back with it.
+    pub duplicates: usize,
 }
 
 /// The output of [`simplify`].
