@@ -87,6 +87,38 @@ impl State<'_> {
         out.sort_unstable();
     }
 
+    /// Whether a vertex of kind index `from` may merge into one of kind index `to`:
+    /// [`CAN_COLLAPSE`], and under [`crate::Stage::Border`] a border vertex onto a manifold one.
+    pub(crate) fn may_land(&self, from: usize, to: usize) -> bool {
+        CAN_COLLAPSE[from][to]
+            || (self.free_borders
+                && from == VertexKind::Border.index()
+                && to == VertexKind::Manifold.index())
+    }
+
+    /// Whether `mover`, of kind index `kind`, may travel along an edge of `count` triangles
+    /// (the first two `ef`) onto a vertex of kind index `to` ([`REQUIRED_EDGE`]; under
+    /// [`crate::Stage::Border`] a border vertex leaves its border along an interior edge onto a
+    /// manifold vertex).
+    pub(crate) fn edge_allows(
+        &self,
+        mover: u32,
+        kind: usize,
+        to: usize,
+        count: usize,
+        ef: [u32; 2],
+    ) -> bool {
+        match REQUIRED_EDGE[kind] {
+            None => true,
+            Some(EdgeKind::Boundary) => {
+                count == 1 || (count == 2 && self.free_borders && to == VertexKind::Manifold.index())
+            }
+            Some(EdgeKind::Seam) => {
+                count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)
+            }
+        }
+    }
+
     /// The best collapse of edge `(a, b)` allowed by the kind rules, or `None`.
     pub(crate) fn evaluate(&self, a: u32, b: u32, buf: &mut [f64]) -> Option<Plan> {
         let (count, ef) = self.edge_faces(a, b);
@@ -103,22 +135,15 @@ impl State<'_> {
         buf: &mut [f64],
     ) -> Option<Plan> {
         let (ka, kb) = (self.kind[a as usize].index(), self.kind[b as usize].index());
-        let (mut ab, mut ba) = (CAN_COLLAPSE[ka][kb], CAN_COLLAPSE[kb][ka]);
+        let (mut ab, mut ba) = (self.may_land(ka, kb), self.may_land(kb, ka));
         if !(ab || ba) {
             return None;
         }
         if count == 0 {
             return None;
         }
-        let edge_allows = |mover: u32, kind: usize| match REQUIRED_EDGE[kind] {
-            None => true,
-            Some(EdgeKind::Boundary) => count == 1,
-            Some(EdgeKind::Seam) => {
-                count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)
-            }
-        };
-        ab = ab && edge_allows(a, ka);
-        ba = ba && edge_allows(b, kb);
+        ab = ab && self.edge_allows(a, ka, kb, count, ef);
+        ba = ba && self.edge_allows(b, kb, ka, count, ef);
         let (remove, keep) = match (ab, ba) {
             (true, true) => (a.max(b), a.min(b)),
             (true, false) => (a, b),

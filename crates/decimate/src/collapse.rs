@@ -6,6 +6,7 @@
 
 use crate::adjacency::{slot, DEAD};
 use crate::candidate::{At, Plan};
+use crate::kinds::VertexKind;
 use crate::quadric::optimal_attributes;
 use crate::state::State;
 use crate::validity::{Refusal, Scratch};
@@ -73,6 +74,27 @@ impl State<'_> {
             plan.error_sq.sqrt() as f32,
         );
         self.collapses += 1;
+        if self.free_borders {
+            self.reclassify_around(k);
+        }
+    }
+
+    /// Under [`crate::Stage::Border`] a collapse can move the border onto an interior vertex
+    /// or close a hole: the kept vertex and its neighbours of border or manifold kind are
+    /// classified again.
+    fn reclassify_around(&mut self, k: u32) {
+        let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
+        let mut near: Vec<u32> = self.faces(k).iter().flat_map(|&f| self.tris[f as usize]).collect();
+        near.sort_unstable();
+        near.dedup();
+        for v in near {
+            if matches!(
+                self.kind[v as usize],
+                VertexKind::Border | VertexKind::Manifold
+            ) {
+                self.kind[v as usize] = self.classify(v, &mut around, &mut parent, &mut classes).0;
+            }
+        }
     }
 
     /// Retires the triangles on edge `(r, k)` and drops them from their apexes' lists.

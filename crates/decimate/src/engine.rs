@@ -1,5 +1,6 @@
-//! One run: the shared state is set up, the chosen engine collapses, the state is assembled
-//! into the output.
+//! One run: the shared state is set up, the chosen engine collapses, the escalation ladder
+//! relaxes one rule after another while the run is short of its target ([`crate::Stage`]), and
+//! the state is assembled into the output.
 
 use curvlod_mesh::{Mesh, Progress};
 
@@ -7,7 +8,7 @@ use crate::greedy::Greedy;
 use crate::passes::Passes;
 use crate::state::State;
 use crate::validity::Scratch;
-use crate::{DecimateError, Engine, Seams, Simplified, SimplifyOptions};
+use crate::{DecimateError, Engine, Relaxation, Simplified, SimplifyOptions, Stage};
 
 /// Simplifies `mesh` with the engine `options.engine` asks for.
 pub(crate) fn run(
@@ -15,11 +16,9 @@ pub(crate) fn run(
     options: &SimplifyOptions,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Simplified, DecimateError> {
-    let mut st = State::new(mesh, options);
-    let channels = st.attr.as_ref().map_or(0, |a| a.channels);
-    let mut s = Scratch::new(channels);
-    let (input_triangles, target_triangles) = (mesh.triangle_count(), st.target);
-    let total = input_triangles.saturating_sub(target_triangles) as u64;
+    let input_triangles = mesh.triangle_count();
+    let target = crate::target_triangles(options.target, input_triangles);
+    let total = input_triangles.saturating_sub(target) as u64;
     let mut report = |triangles: usize| {
         progress(Progress::new(
             "simplify",
@@ -27,15 +26,8 @@ pub(crate) fn run(
             total,
         ))
     };
-    report(st.live);
-    let mut collapse = |st: &mut State, s: &mut Scratch| match options.engine {
-        Engine::Greedy => Greedy::new(st).run(st, s, &mut report),
-        Engine::Passes => Passes::new(st).run(st, s, &mut report),
-    };
-    collapse(&mut st, &mut s);
-    if options.seams == Seams::Auto && !st.reached() && st.go_permissive(options) {
-        collapse(&mut st, &mut s);
-    }
+    let stages = options.stages();
+    let (st, mut s) = descend(mesh, options, &stages, target, &mut report);
     report(st.live);
     let blocked = if st.reached() {
         crate::Refusals::default()
@@ -43,4 +35,70 @@ pub(crate) fn run(
         st.census(&mut s)
     };
     st.finish(blocked)
+}
+
+/// The engine's collapses until the target, the error bound or the candidates run out.
+fn collapse(st: &mut State, s: &mut Scratch, engine: Engine, report: &mut dyn FnMut(usize)) {
+    match engine {
+        Engine::Greedy => Greedy::new(st).run(st, s, report),
+        Engine::Passes => Passes::new(st).run(st, s, report),
+    }
+}
+
+/// A run down to `target` under the strict rules, then each stage of `stages` in turn while
+/// the target is not reached. A stage applies from the triangle count where the rules before
+/// it ran out, so every level above is exactly what those rules make.
+///
+/// [`Stage::Prune`] looks at the components it may remove (their triangles `P`). When the rest
+/// of the mesh has gone below the target (the run collapsed it further while the components
+/// held their triangles), the run starts again from the input down to `target + P` with the
+/// stages before, prunes there, and goes on to the target.
+fn descend<'m>(
+    mesh: &'m Mesh,
+    options: &SimplifyOptions,
+    stages: &[Stage],
+    target: usize,
+    report: &mut dyn FnMut(usize),
+) -> (State<'m>, Scratch) {
+    let mut st = State::new(mesh, options);
+    st.target = target;
+    let channels = st.attr.as_ref().map_or(0, |a| a.channels);
+    let mut s = Scratch::new(channels);
+    collapse(&mut st, &mut s, options.engine, report);
+    let mut pruning = None;
+    for (i, &stage) in stages.iter().enumerate() {
+        if st.reached() {
+            break;
+        }
+        if stage == Stage::Prune {
+            let bound = st.prune_bound();
+            pruning = Some(bound);
+            let pieces: usize = st.pieces(bound).iter().map(|p| p.triangles).sum();
+            if pieces == 0 {
+                continue;
+            }
+            let rewind = target + pieces;
+            if rewind > st.live {
+                (st, s) = descend(mesh, options, &stages[..i], rewind, report);
+                st.target = target;
+            }
+            if st.prune(bound) > 0 {
+                collapse(&mut st, &mut s, options.engine, report);
+            }
+            continue;
+        }
+        let from = st.live;
+        if st.relax(stage, options) {
+            st.relaxed.push(Relaxation {
+                stage,
+                from_triangles: from,
+            });
+            collapse(&mut st, &mut s, options.engine, report);
+            // Later stages raise the level's error: pieces below it may go now.
+            if let Some(bound) = pruning.filter(|_| !st.reached()) {
+                st.prune(bound.max(st.prune_bound()));
+            }
+        }
+    }
+    (st, s)
 }

@@ -120,9 +120,10 @@ pub enum Seams {
     /// ([`Blocker::UvFold`]). Vertices on a border stay bound by the border rules. After the
     /// idea of meshoptimizer 1.x's permissive mode (Kapoulkine).
     Permissive,
-    /// Strict until no strict collapse is left short of the target, then permissive for the
-    /// rest of the run ([`SimplifyReport::permissive_from`] says where): a level that strict
-    /// seams reach is exactly the strict run's.
+    /// Strict until no strict collapse is left short of the target, then the escalation
+    /// ladder [`Stage::AUTO`] (permissive seams first) unless [`SimplifyOptions::ladder`] names
+    /// another ([`SimplifyReport::relaxed`] says which stage each level needed): a level that
+    /// the strict rules reach is exactly the strict run's.
     Auto,
 }
 
@@ -136,6 +137,69 @@ impl Seams {
             Seams::Auto => "auto",
         }
     }
+}
+
+/// A rule the escalation ladder relaxes when the rules so far run out short of the target
+/// ([`SimplifyOptions::ladder`]). Each stage keeps the ones before it relaxed; a stage that
+/// finds nothing to relax is skipped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[non_exhaustive]
+pub enum Stage {
+    /// Collapses may cross seams, as under [`Seams::Permissive`].
+    Seams,
+    /// Whole disconnected components are removed, smallest first, when removing one costs no
+    /// more than the level's error allows: its error (half its bounding-box diagonal, the
+    /// farthest any of its points is from its centre) is at most [`SimplifyOptions::max_error`],
+    /// or without a bound at most the largest collapse error of the run. The largest
+    /// component (by triangles) always stays. The run starts again from the input and prunes
+    /// where the rest of the mesh is at the target, so that the remaining components are not
+    /// collapsed further than the target needs ([`SimplifyReport::pruned`] counts them).
+    Prune,
+    /// The normal-turn limit ([`SimplifyOptions::max_normal_change_degrees`]) widens to 90°:
+    /// only collapses that turn a face over are refused, over from where it is now or from
+    /// the input face it comes from (turns below 90° add up).
+    Turn,
+    /// Border vertices may leave their border: along an interior edge onto an interior vertex
+    /// (which then carries the border), and a hole of three edges may close by collapsing one
+    /// of them (the link condition refuses both otherwise). The boundary planes of the quadrics
+    /// price both, so the cheap ones come first.
+    Border,
+}
+
+impl Stage {
+    /// The ladder of [`Seams::Auto`]: seams first (textures bend but stay on their charts), then
+    /// pruning (pieces below the level's error are invisible at that level), then the flip
+    /// limit, then borders (holes and outlines change last).
+    pub const AUTO: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Turn, Stage::Border];
+
+    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"turn"`,
+    /// `"border"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Seams => "seams",
+            Stage::Prune => "prune",
+            Stage::Turn => "turn",
+            Stage::Border => "border",
+        }
+    }
+}
+
+/// One stage of the escalation ladder that a run used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Relaxation {
+    /// The stage.
+    pub stage: Stage,
+    /// The triangle count from which it applied: levels with fewer triangles needed it.
+    pub from_triangles: usize,
+}
+
+/// Disconnected components removed whole ([`Stage::Prune`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Pruned {
+    /// Components removed.
+    pub components: usize,
+    /// Their triangles when they were removed.
+    pub triangles: usize,
 }
 
 /// Relative weights of attribute deviations against geometric deviation.
@@ -267,6 +331,10 @@ pub struct SimplifyOptions {
     /// How seams constrain the collapses. Default: [`Seams::Strict`] (LOD chains use
     /// [`Seams::Auto`]).
     pub seams: Seams,
+    /// The escalation ladder: the stages relaxed in turn, each when the rules so far run out
+    /// short of the target. Default empty: the strict rules only, or [`Stage::AUTO`] under
+    /// [`Seams::Auto`].
+    pub ladder: Vec<Stage>,
 }
 
 impl SimplifyOptions {
@@ -341,6 +409,21 @@ impl SimplifyOptions {
         self.seams = seams;
         self
     }
+
+    /// This value with [`SimplifyOptions::ladder`] set to `ladder`.
+    pub fn with_ladder(mut self, ladder: Vec<Stage>) -> Self {
+        self.ladder = ladder;
+        self
+    }
+
+    /// The stages this run may relax, in order (see [`SimplifyOptions::ladder`]).
+    pub fn stages(&self) -> Vec<Stage> {
+        if self.ladder.is_empty() && self.seams == Seams::Auto {
+            Stage::AUTO.to_vec()
+        } else {
+            self.ladder.clone()
+        }
+    }
 }
 
 impl Default for SimplifyOptions {
@@ -358,6 +441,7 @@ impl Default for SimplifyOptions {
             guidance: None,
             engine: Engine::default(),
             seams: Seams::default(),
+            ladder: Vec::new(),
         }
     }
 }
@@ -540,6 +624,13 @@ pub struct SimplifyReport {
     /// Input triangles that duplicate another over the same three positions with the same
     /// winding: simplified with it and written back with it.
     pub duplicates: usize,
+    /// The stages of the escalation ladder the run used, in order, each with the triangle
+    /// count from which it applied ([`SimplifyOptions::ladder`]); empty when the strict rules
+    /// reached the target. Permissive seams from the start ([`Seams::Permissive`]) are not a
+    /// stage (see [`SimplifyReport::permissive_from`]).
+    pub relaxed: Vec<Relaxation>,
+    /// The components [`Stage::Prune`] removed.
+    pub pruned: Pruned,
 }
 
 /// The output of [`simplify`].

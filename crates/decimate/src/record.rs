@@ -11,7 +11,7 @@ use curvlod_mesh::{Attributes, Mesh, MeshError, Vec3};
 
 use crate::attributes::{assemble, Layout};
 
-/// One edge collapse.
+/// One edge collapse, or one position of a pruned component ([`crate::Stage::Prune`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Collapse {
     /// The position that disappears.
@@ -24,6 +24,12 @@ pub struct Collapse {
     pub triangles_after: u32,
     /// The collapse error, as a fraction of the bounding-box diagonal.
     pub error: f32,
+    /// Whether this entry belongs to a pruned component rather than an edge collapse: a
+    /// pruned component appears as every one of its positions merged into its first, so that
+    /// all its triangles degenerate and drop out; its entries are consecutive and share
+    /// `triangles_after` (the count once it is gone) and `error` (its error, see
+    /// [`crate::Stage::Prune`]), so that a replay takes all of them or none.
+    pub pruned: bool,
     /// End of this collapse's wedge pairs in the record's pair list.
     pairs_end: u32,
 }
@@ -66,8 +72,25 @@ impl CollapseRecord {
             position,
             triangles_after: triangles_after as u32,
             error,
+            pruned: false,
             pairs_end: self.pairs.len() as u32,
         });
+    }
+
+    /// Appends position `removed` of a pruned component whose first position is `kept` (see
+    /// [`Collapse::pruned`]).
+    pub(crate) fn push_pruned(
+        &mut self,
+        removed: u32,
+        kept: u32,
+        position: Vec3,
+        triangles_after: usize,
+        error: f32,
+    ) {
+        self.push(removed, kept, position, triangles_after, error);
+        if let Some(c) = self.collapses.last_mut() {
+            c.pruned = true;
+        }
     }
 
     /// Adds a wedge pair of the collapse about to be pushed.

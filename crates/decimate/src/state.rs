@@ -85,6 +85,24 @@ pub(crate) struct State<'m> {
     pub(crate) twins: Twins,
     /// How many of `live` are twins (of live primaries).
     pub(crate) live_twins: usize,
+    /// Whether border vertices may leave their border now ([`crate::Stage::Border`]).
+    pub(crate) free_borders: bool,
+    /// Whether a face may not face away from the input face it comes from
+    /// ([`crate::Stage::Turn`]).
+    pub(crate) keep_input_facing: bool,
+    /// The ladder stages used so far.
+    pub(crate) relaxed: Vec<crate::Relaxation>,
+    /// The components pruned so far.
+    pub(crate) pruned: crate::Pruned,
+}
+
+/// A disconnected component of the live mesh (see [`State::pieces`]).
+pub(crate) struct Piece {
+    /// Half its bounding-box diagonal, squared, in diagonals².
+    pub(crate) error_sq: f64,
+    pub(crate) triangles: usize,
+    /// Its live positions, ascending.
+    pub(crate) vertices: Vec<u32>,
 }
 
 impl<'m> State<'m> {
@@ -165,6 +183,10 @@ impl<'m> State<'m> {
             has_border: false,
             permissive: o.seams == crate::Seams::Permissive,
             permissive_from: (o.seams == crate::Seams::Permissive).then_some(live),
+            free_borders: false,
+            keep_input_facing: false,
+            relaxed: Vec::new(),
+            pruned: crate::Pruned::default(),
             pos,
             turned,
             live_twins: twins.twins.len(),
@@ -304,6 +326,152 @@ impl<'m> State<'m> {
         out
     }
 
+    /// Relaxes the rule of ladder stage `stage` (not [`crate::Stage::Prune`], see
+    /// [`State::prune`]); false, and nothing changed, when there is nothing to relax.
+    pub(crate) fn relax(&mut self, stage: crate::Stage, o: &SimplifyOptions) -> bool {
+        use crate::Stage;
+        match stage {
+            Stage::Seams => !self.permissive && self.go_permissive(o),
+            Stage::Turn => {
+                // Only a turn past 90° (the face turned over) is refused now.
+                let relaxed = self.cos_max_turn > 0.0;
+                self.cos_max_turn = self.cos_max_turn.min(0.0);
+                // Turns of up to 90° add up: no face may end up facing away from its input.
+                self.keep_input_facing |= relaxed;
+                relaxed
+            }
+            Stage::Border => {
+                let relaxed = !self.free_borders && self.kind.contains(&VertexKind::Border);
+                self.free_borders |= relaxed;
+                relaxed
+            }
+            Stage::Prune => false,
+        }
+    }
+
+    /// The largest error a pruned component may have: the error bound, or without one the
+    /// largest collapse error so far (squared, in diagonals²).
+    pub(crate) fn prune_bound(&self) -> f64 {
+        if self.max_error_sq.is_finite() {
+            self.max_error_sq
+        } else {
+            self.largest_error_sq
+        }
+    }
+
+    /// The components of the live mesh that may be pruned under `bound_sq`: every one but the
+    /// largest (most triangles, the first on ties) whose error is at most `bound_sq`, smallest
+    /// error first (ties by first vertex).
+    pub(crate) fn pieces(&self, bound_sq: f64) -> Vec<Piece> {
+        let n = self.pos.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn root(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                let up = p[p[x as usize] as usize];
+                p[x as usize] = up;
+                x = up;
+            }
+            x
+        }
+        for t in self.tris.iter().filter(|t| t[0] != DEAD) {
+            for k in 1..3 {
+                let (a, b) = (root(&mut parent, t[0]), root(&mut parent, t[k]));
+                // The smaller index becomes the root, so roots do not depend on the order.
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+        let mut index = vec![u32::MAX; n];
+        let mut pieces: Vec<Piece> = Vec::new();
+        let mut boxes: Vec<(DVec3, DVec3)> = Vec::new();
+        for v in 0..n as u32 {
+            if self.dead[v as usize] || self.faces(v).is_empty() {
+                continue;
+            }
+            let r = root(&mut parent, v) as usize;
+            if index[r] == u32::MAX {
+                index[r] = pieces.len() as u32;
+                pieces.push(Piece {
+                    error_sq: 0.0,
+                    triangles: 0,
+                    vertices: Vec::new(),
+                });
+                boxes.push((DVec3::INFINITY, DVec3::NEG_INFINITY));
+            }
+            let i = index[r] as usize;
+            pieces[i].vertices.push(v);
+            let p = self.pos[v as usize];
+            boxes[i] = (boxes[i].0.min(p), boxes[i].1.max(p));
+        }
+        for (f, t) in self.tris.iter().enumerate().filter(|(_, t)| t[0] != DEAD) {
+            let r = root(&mut parent, t[0]) as usize;
+            pieces[index[r] as usize].triangles += self.weight(f as u32);
+        }
+        for (piece, (lo, hi)) in pieces.iter_mut().zip(&boxes) {
+            piece.error_sq = ((*hi - *lo).length() * 0.5).powi(2);
+        }
+        let largest = pieces
+            .iter()
+            .enumerate()
+            .max_by_key(|(i, p)| (p.triangles, std::cmp::Reverse(*i)))
+            .map(|(i, _)| i);
+        let mut out: Vec<Piece> = pieces
+            .into_iter()
+            .enumerate()
+            .filter(|&(i, ref p)| Some(i) != largest && p.error_sq <= bound_sq)
+            .map(|(_, p)| p)
+            .collect();
+        out.sort_by(|a, b| {
+            a.error_sq
+                .total_cmp(&b.error_sq)
+                .then(a.vertices[0].cmp(&b.vertices[0]))
+        });
+        out
+    }
+
+    /// Removes the components [`State::pieces`] gives under `bound_sq`, smallest first, each
+    /// as long as it leaves at least the target; records each one (its positions merged into its
+    /// first, see [`crate::Collapse::pruned`]). Returns the triangles removed.
+    pub(crate) fn prune(&mut self, bound_sq: f64) -> usize {
+        let from = self.live;
+        for piece in self.pieces(bound_sq) {
+            if self.live < self.target + piece.triangles {
+                continue;
+            }
+            for &v in &piece.vertices {
+                for i in 0..self.lists.len(v) {
+                    let f = self.lists.faces(v)[i] as usize;
+                    if self.tris[f][0] != DEAD {
+                        // A triangle stands for itself and its twins ([`crate::twins`]).
+                        self.live -= self.weight(f as u32);
+                        self.live_twins -= self.weight(f as u32) - 1;
+                        self.tris[f] = [DEAD; 3];
+                    }
+                }
+            }
+            for &v in &piece.vertices {
+                self.lists.clear(v);
+                self.dead[v as usize] = true;
+            }
+            let keep = piece.vertices[0];
+            let error = piece.error_sq.sqrt() as f32;
+            for &v in &piece.vertices[1..] {
+                self.record
+                    .push_pruned(v, keep, self.out_pos[keep as usize], self.live, error);
+            }
+            self.largest_error_sq = self.largest_error_sq.max(piece.error_sq);
+            self.pruned.components += 1;
+            self.pruned.triangles += piece.triangles;
+        }
+        let removed = from - self.live;
+        if removed > 0 && !self.relaxed.iter().any(|r| r.stage == crate::Stage::Prune) {
+            self.relaxed.push(crate::Relaxation {
+                stage: crate::Stage::Prune,
+                from_triangles: from,
+            });
+        }
+        removed
+    }
+
     /// The output mesh and the report.
     pub(crate) fn finish(self, blocked: crate::Refusals) -> Result<Simplified, DecimateError> {
         let stop = if self.live <= self.target {
@@ -332,6 +500,8 @@ impl<'m> State<'m> {
                 stop,
                 refused: self.refused,
                 permissive_from: self.permissive_from,
+                relaxed: self.relaxed,
+                pruned: self.pruned,
                 blocked,
                 reoriented: self.turned.iter().filter(|&&t| t).count(),
                 double_sided: self.twins.double_sided,

@@ -102,6 +102,9 @@ impl State<'_> {
         if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
             return Err(Blocker::Flip);
         }
+        if self.keep_input_facing && self.input_normal(f).dot(n_new) < 0.0 {
+            return Err(Blocker::Flip);
+        }
         // `q_new >= min(q_old, floor)`: the old quality only matters below the floor.
         let floor = self.min_quality.max(DEGENERATE_QUALITY);
         let q_new = quality_of(new, l_new.sqrt());
@@ -110,6 +113,24 @@ impl State<'_> {
         } else {
             Err(Blocker::Quality)
         }
+    }
+
+    /// Whether `r`, `k` and `c` bound a hole of three edges that collapsing `r → k` closes
+    /// (only under [`crate::Stage::Border`]): then `c` is a shared neighbour that does not pinch
+    /// the surface, the hole's two edges at `c` become one interior edge.
+    fn closes_hole(&self, r: u32, k: u32, c: u32) -> bool {
+        self.free_borders
+            && self.kind[c as usize] == VertexKind::Border
+            && self.edge_faces(r, k).0 == 1
+            && self.edge_faces(r, c).0 == 1
+            && self.edge_faces(k, c).0 == 1
+    }
+
+    /// The cross product of input triangle `f` (the live triangle `f` descends from it).
+    fn input_normal(&self, f: u32) -> DVec3 {
+        let p = self.mesh.positions();
+        let [a, b, c] = self.mesh.triangles()[f as usize].map(|x| p[x as usize].as_dvec3());
+        cross(a, b, c)
     }
 
     /// Checks `plan` against the current mesh (see the module doc); `s` keeps the two ends'
@@ -191,7 +212,8 @@ impl State<'_> {
             }
             let sr = slot(&t, r);
             let (x, y) = (t[(sr + 1) % 3], t[(sr + 2) % 3]);
-            if shared_neighbour(x, s) || shared_neighbour(y, s) {
+            let pinches = |z: u32, s: &Scratch| shared_neighbour(z, s) && !self.closes_hole(r, k, z);
+            if pinches(x, s) || pinches(y, s) {
                 return Err(Refusal::Invalid(Blocker::LinkCondition));
             }
             // A triangle (r, x, y) over both apexes becomes (k, x, y): refuse when that one
@@ -293,7 +315,7 @@ impl State<'_> {
     /// Why no collapse of edge `(a, b)` passes the kind rules ([`State::evaluate_on`] gave
     /// none): the blocker of the end that could otherwise move.
     fn kind_blocker(&self, a: u32, b: u32, count: usize, ef: [u32; 2]) -> Blocker {
-        use crate::kinds::{EdgeKind, CAN_COLLAPSE, REQUIRED_EDGE};
+
         let pinned = |v: u32| {
             matches!(
                 self.kind[v as usize],
@@ -322,15 +344,8 @@ impl State<'_> {
             return Blocker::NonManifold;
         }
         let (ka, kb) = (self.kind[a as usize].index(), self.kind[b as usize].index());
-        let allows = |mover: u32, kind: usize| match REQUIRED_EDGE[kind] {
-            None => true,
-            Some(EdgeKind::Boundary) => count == 1,
-            Some(EdgeKind::Seam) => {
-                count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)
-            }
-        };
-        let ab = CAN_COLLAPSE[ka][kb] && allows(a, ka);
-        let ba = CAN_COLLAPSE[kb][ka] && allows(b, kb);
+        let ab = self.may_land(ka, kb) && self.edge_allows(a, ka, kb, count, ef);
+        let ba = self.may_land(kb, ka) && self.edge_allows(b, kb, ka, count, ef);
         if ab || ba {
             // The rules allow it: the wedges along the edge do not pair up.
             return Blocker::WedgePairing;

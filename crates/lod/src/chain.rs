@@ -200,6 +200,10 @@ pub struct LevelSummary {
     pub coverage: f32,
     /// Whether the level's collapses crossed seams (`Seams::Auto` went permissive above it).
     pub permissive: bool,
+    /// The ladder stages the level needed (`SimplifyReport::relaxed` with `from_triangles`
+    /// above the level's count), by `Stage::name`.
+    #[serde(default)]
+    pub relaxed: Vec<&'static str>,
     /// Bytes of the level's geometry in the written GLB (its accessors' data, compressed
     /// when compressed); 0 until the writer's caller fills it in.
     #[serde(default)]
@@ -222,6 +226,52 @@ pub struct RunSummary {
     pub refused: std::collections::BTreeMap<&'static str, usize>,
     /// `SimplifyReport::permissive_from`: levels below this many triangles crossed seams.
     pub permissive_from: Option<usize>,
+    /// `SimplifyReport::relaxed`: the ladder stages the run used.
+    pub relaxed: Vec<RelaxedStage>,
+    /// `SimplifyReport::pruned`.
+    pub pruned: PrunedSummary,
+}
+
+/// One stage of the escalation ladder a run used (`SimplifyReport::relaxed`), for `--json`.
+#[derive(Clone, Debug, Serialize, PartialEq, Eq)]
+pub struct RelaxedStage {
+    /// `Stage::name`.
+    pub stage: &'static str,
+    /// Levels with fewer triangles than this needed the stage.
+    pub from_triangles: usize,
+}
+
+impl RelaxedStage {
+    /// The stages of `report`, in order.
+    pub fn of(report: &SimplifyReport) -> Vec<RelaxedStage> {
+        report
+            .relaxed
+            .iter()
+            .map(|r| RelaxedStage {
+                stage: r.stage.name(),
+                from_triangles: r.from_triangles,
+            })
+            .collect()
+    }
+}
+
+/// `SimplifyReport::pruned`, for `--json`.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct PrunedSummary {
+    /// Components removed whole.
+    pub components: usize,
+    /// Their triangles.
+    pub triangles: usize,
+}
+
+impl PrunedSummary {
+    /// The pruned components of `report`.
+    pub fn of(report: &SimplifyReport) -> PrunedSummary {
+        PrunedSummary {
+            components: report.pruned.components,
+            triangles: report.pruned.triangles,
+        }
+    }
 }
 
 impl RunSummary {
@@ -234,6 +284,8 @@ impl RunSummary {
             blocked: report.blocked.named().into_iter().collect(),
             refused: report.refused.named().into_iter().collect(),
             permissive_from: report.permissive_from,
+            relaxed: RelaxedStage::of(report),
+            pruned: PrunedSummary::of(report),
         }
     }
 }
@@ -395,6 +447,13 @@ impl LodChain {
                     .report
                     .permissive_from
                     .is_some_and(|n| l.mesh.triangle_count() < n),
+                relaxed: self
+                    .report
+                    .relaxed
+                    .iter()
+                    .filter(|r| l.mesh.triangle_count() < r.from_triangles)
+                    .map(|r| r.stage.name())
+                    .collect(),
                 bytes: 0,
             })
             .collect()

@@ -20,7 +20,10 @@ mod chain;
 mod coverage;
 
 pub use bundle::{bundle, merge_mesh, Bundle, BundleReport, Importance};
-pub use chain::{LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure, RunSummary};
+pub use chain::{
+    LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure, PrunedSummary, RelaxedStage,
+    RunSummary,
+};
 pub use coverage::Coverage;
 
 use thiserror::Error;

@@ -53,8 +53,35 @@ pub enum SeamsArg {
     Strict,
     /// Collapses may cross seams where the attributes barely jump; UV charts do not fold.
     Permissive,
-    /// Strict while it can reach the target, permissive beyond (the report says where).
+    /// Strict while it can reach the target, then the escalation ladder (permissive seams,
+    /// pruning small pieces, only true flips refused, free borders; the report says which
+    /// stage each level needed).
     Auto,
+}
+
+/// `--ladder`: one stage of the escalation ladder.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StageArg {
+    /// Collapses may cross seams.
+    Seams,
+    /// Small disconnected pieces are removed whole when the level's error allows.
+    Prune,
+    /// Only collapses that turn a face over are refused (not those turning it by 60°).
+    Turn,
+    /// Border vertices may leave their border; holes of three edges may close.
+    Border,
+}
+
+impl From<StageArg> for curvlod_decimate::Stage {
+    fn from(s: StageArg) -> Self {
+        match s {
+            StageArg::Seams => curvlod_decimate::Stage::Seams,
+            StageArg::Prune => curvlod_decimate::Stage::Prune,
+            StageArg::Turn => curvlod_decimate::Stage::Turn,
+            StageArg::Border => curvlod_decimate::Stage::Border,
+        }
+    }
 }
 
 impl From<SeamsArg> for curvlod_decimate::Seams {

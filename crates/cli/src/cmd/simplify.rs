@@ -63,6 +63,10 @@ pub struct Args {
     /// strict until that runs out short of the target.
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
     pub seams: super::SeamsArg,
+    /// The escalation ladder, stages separated by commas, tried in order when the run stops
+    /// short of its target (default: none, or all four in this order under `--seams auto`).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub ladder: Vec<super::StageArg>,
     /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
     /// default precisions: positions 14 bits, normals 8, UVs 12).
     #[arg(long)]
@@ -100,6 +104,11 @@ struct Report {
     double_sided: usize,
     /// Duplicates of other triangles, simplified with them and written back.
     duplicates: usize,
+    /// The escalation ladder's stages the run used, each from the triangle count where it
+    /// applied.
+    relaxed: Vec<curvlod_lod::RelaxedStage>,
+    /// Components removed whole (`prune` stage).
+    pruned: curvlod_lod::PrunedSummary,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -144,6 +153,7 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
     options.guidance = guidance;
     options.engine = args.engine.into();
     options.seams = args.seams.into();
+    options.ladder = args.ladder.iter().map(|&s| s.into()).collect();
     let bar =
         (!ctx.quiet && !args.json && mesh.triangle_count() >= PROGRESS_MIN_TRIANGLES).then(|| {
             let bar = ProgressBar::new(0);
@@ -234,6 +244,8 @@ fn report(
         reoriented: r.reoriented,
         double_sided: r.double_sided,
         duplicates: r.duplicates,
+        relaxed: curvlod_lod::RelaxedStage::of(r),
+        pruned: curvlod_lod::PrunedSummary::of(r),
         curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,

@@ -1,0 +1,305 @@
+//! The escalation ladder (`SimplifyOptions::ladder`, `Seams::Auto`): each stage relaxes one
+//! rule only once the rules before it run out short of the target, so levels the strict rules
+//! reach do not change; pruning, the wider flip limit and free borders each reach further on a
+//! shape built to need them.
+
+use curvlod_decimate::{
+    simplify, Blocker, Engine, Seams, SimplifyOptions, Simplified, Stage, StopReason, Target,
+};
+use curvlod_mesh::{shapes, Mesh, Vec3};
+
+fn each_engine(test: impl Fn(Engine)) {
+    for engine in [Engine::Greedy, Engine::Passes] {
+        test(engine);
+    }
+}
+
+fn options(engine: Engine, target: Target) -> SimplifyOptions {
+    SimplifyOptions::default()
+        .with_engine(engine)
+        .with_target(target)
+}
+
+fn run(m: &Mesh, o: &SimplifyOptions) -> Simplified {
+    simplify(m, o).unwrap()
+}
+
+fn is_manifold(m: &Mesh) -> bool {
+    let r = m.topology_report();
+    r.nonmanifold_edges == 0 && r.nonmanifold_vertices == 0 && r.misoriented_edges == 0
+}
+
+/// Every face of a star-shaped closed mesh around the origin faces away from it.
+fn faces_point_outward(m: &Mesh) -> bool {
+    (0..m.triangle_count()).all(|t| {
+        let [a, b, c] = m.triangle_positions(t);
+        m.face_cross(t).dot(((a + b + c) / 3.0).as_dvec3()) > 0.0
+    })
+}
+
+/// `base` with `count` separate triangles of side `size` around it, at distance 1.5.
+fn with_specks(base: &Mesh, count: usize, size: f32) -> Mesh {
+    let mut positions = base.positions().to_vec();
+    let mut triangles = base.triangles().to_vec();
+    for i in 0..count {
+        let a = i as f32 * std::f32::consts::TAU / count as f32;
+        let c = Vec3::new(1.5 * a.cos(), 1.5 * a.sin(), 0.1 * (i % 3) as f32);
+        let n = positions.len() as u32;
+        positions.extend([
+            c,
+            c + Vec3::new(size, 0.0, 0.0),
+            c + Vec3::new(0.0, size, 0.0),
+        ]);
+        triangles.push([n, n + 1, n + 2]);
+    }
+    Mesh::from_triangles(positions, triangles).unwrap()
+}
+
+#[test]
+fn a_sphere_with_40_specks_reaches_2_percent_by_pruning_them_and_says_so() {
+    each_engine(|engine| {
+        let sphere = shapes::icosphere(1.0, 4);
+        let m = with_specks(&sphere, 40, 1e-3);
+        let o = options(engine, Target::Ratio(0.02));
+        let target = curvlod_decimate::target_triangles(Target::Ratio(0.02), m.triangle_count());
+        let strict = run(&m, &o);
+        // Every speck is one triangle: the last of its component.
+        assert!(strict.report.triangles >= 40 + 4, "{:?}", strict.report);
+        assert!(strict.report.blocked.get(Blocker::LastTriangles) > 0);
+        assert!(strict.report.relaxed.is_empty());
+        let out = run(&m, &o.clone().with_ladder(vec![Stage::Prune]));
+        let r = &out.report;
+        // The target, or one above it (a closed sphere has an even count).
+        assert!(r.triangles == target || r.triangles == target + 1, "{r:?}");
+        assert_eq!((r.pruned.components, r.pruned.triangles), (40, 40), "{r:?}");
+        assert_eq!(r.relaxed.len(), 1);
+        assert_eq!(r.relaxed[0].stage, Stage::Prune);
+        // Pruned where the sphere itself was at the target: all of it is the sphere.
+        let topo = out.mesh.topology_report();
+        assert_eq!(topo.components, 1);
+        assert!(topo.watertight && topo.genus == Some(0), "{topo:?}");
+        assert!(is_manifold(&out.mesh) && faces_point_outward(&out.mesh));
+        // The speck errors are far below the sphere's collapse error at 2 %.
+        assert!(r.max_error < 0.2);
+        // The record replays to the output, and above the prune to the specks still there.
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+        let above = out.record.replay(&m, r.relaxed[0].from_triangles).unwrap();
+        assert_eq!(above.triangle_count(), r.relaxed[0].from_triangles);
+        assert_eq!(above.topology_report().components, 41);
+        let pruned: Vec<_> = out.record.collapses().iter().filter(|c| c.pruned).collect();
+        assert_eq!(pruned.len(), 40 * 2);
+        // Auto's ladder prunes too.
+        let auto = run(&m, &o.clone().with_seams(Seams::Auto));
+        assert_eq!(auto.report.triangles, r.triangles);
+        assert_eq!(auto.report.pruned.components, 40);
+    });
+}
+
+#[test]
+fn pruning_respects_the_error_bound() {
+    each_engine(|engine| {
+        let sphere = shapes::icosphere(1.0, 3);
+        // Specks of 0.1 (error about 0.07 / 2.5 diagonal): above a bound of 0.01.
+        let m = with_specks(&sphere, 10, 0.1);
+        let o = options(engine, Target::Triangles(0))
+            .with_max_error(Some(0.01))
+            .with_ladder(vec![Stage::Prune]);
+        let out = run(&m, &o);
+        assert_eq!(out.report.pruned.components, 0, "{:?}", out.report);
+        let small = with_specks(&sphere, 10, 1e-3);
+        let out = run(&small, &o);
+        assert_eq!(out.report.pruned.components, 10, "{:?}", out.report);
+        assert!(out.record.collapses().iter().all(|c| c.error <= 0.01));
+    });
+}
+
+/// How many faces of `out` face away from the input face they come from (the output keeps
+/// the surviving input faces in order; which survive, the record says).
+fn turned_over(input: &Mesh, out: &Simplified) -> usize {
+    let mut parent: Vec<u32> = (0..input.vertex_count() as u32).collect();
+    fn root(p: &[u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            x = p[x as usize];
+        }
+        x
+    }
+    for c in out.record.collapses() {
+        parent[c.removed as usize] = c.kept;
+    }
+    let survivors: Vec<usize> = input
+        .triangles()
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| {
+            let r = t.map(|v| root(&parent, v));
+            r[0] != r[1] && r[1] != r[2] && r[0] != r[2]
+        })
+        .map(|(f, _)| f)
+        .collect();
+    assert_eq!(survivors.len(), out.mesh.triangle_count());
+    survivors
+        .iter()
+        .enumerate()
+        .filter(|&(t, &f)| out.mesh.face_cross(t).dot(input.face_cross(f)) <= 0.0)
+        .count()
+}
+
+#[test]
+fn a_flip_bound_thin_torus_reaches_further_with_the_wider_turn_limit_and_flips_nothing() {
+    // A tube 100 times thinner than its ring: at its last triangles, collapses along the ring
+    // turn the tube's faces by more than 60°.
+    let m = shapes::torus(1.0, 0.01, 48, 8);
+    each_engine(|engine| {
+        let o = options(engine, Target::Triangles(24));
+        let strict = run(&m, &o);
+        assert!(strict.report.triangles > 24, "{:?}", strict.report);
+        assert!(strict.report.blocked.get(Blocker::Flip) > 0, "{:?}", strict.report);
+        assert_eq!(turned_over(&m, &strict), 0);
+        let out = run(&m, &o.clone().with_ladder(vec![Stage::Turn]));
+        let r = &out.report;
+        // The greedy order gets further; the passes engine's order leaves it where strict
+        // stopped (BENCHMARKS.md "Reaching LOD targets: the ladder").
+        if engine == Engine::Greedy {
+            assert!(r.triangles < strict.report.triangles, "{r:?}");
+        } else {
+            assert!(r.triangles <= strict.report.triangles, "{r:?}");
+        }
+        assert_eq!(r.relaxed[0].stage, Stage::Turn);
+        assert_eq!(r.relaxed[0].from_triangles, strict.report.triangles);
+        assert_eq!(turned_over(&m, &out), 0, "a face turned over");
+        assert!(is_manifold(&out.mesh));
+        let topo = out.mesh.topology_report();
+        assert!(topo.watertight && topo.genus == Some(1), "{topo:?}");
+        assert_eq!(
+            out.record.replay(&m, strict.report.triangles).unwrap(),
+            strict.mesh
+        );
+    });
+}
+
+/// A bumpy grid with `holes` single-triangle holes (three-edge holes).
+fn grid_with_small_holes(n: usize) -> Mesh {
+    let g = shapes::grid(n, n);
+    let keep: Vec<[u32; 3]> = g
+        .triangles()
+        .iter()
+        .enumerate()
+        .filter(|(t, _)| {
+            let (i, j) = ((t / 2) % n, (t / 2) / n);
+            !(t % 2 == 0 && i % 4 == 2 && j % 4 == 2)
+        })
+        .map(|(_, &t)| t)
+        .collect();
+    let positions = g
+        .positions()
+        .iter()
+        .map(|p| Vec3::new(p.x, p.y, 0.05 * (3.0 * p.x).sin() * (2.0 * p.y).cos()))
+        .collect();
+    Mesh::from_triangles(positions, keep).unwrap()
+}
+
+#[test]
+fn free_borders_close_small_holes_and_keep_the_surface_manifold() {
+    each_engine(|engine| {
+        let m = grid_with_small_holes(24);
+        let loops = m.topology_report().boundary_loops;
+        assert!(loops > 30);
+        let o = options(engine, Target::Triangles(20));
+        let strict = run(&m, &o);
+        assert!(strict.report.triangles > 100, "{:?}", strict.report);
+        let out = run(&m, &o.clone().with_ladder(vec![Stage::Border]));
+        let r = &out.report;
+        assert!(
+            r.triangles * 2 < strict.report.triangles,
+            "{r:?} against {:?}",
+            strict.report
+        );
+        assert_eq!(r.relaxed[0].stage, Stage::Border);
+        let topo = out.mesh.topology_report();
+        assert!(topo.boundary_loops < loops, "{topo:?}");
+        assert!(is_manifold(&out.mesh), "{topo:?}");
+        // Still the one sheet, facing up.
+        assert_eq!(topo.components, 1);
+        assert!((0..out.mesh.triangle_count()).all(|t| out.mesh.face_cross(t).z > 0.0));
+    });
+}
+
+#[test]
+fn levels_the_strict_rules_reach_do_not_change() {
+    each_engine(|engine| {
+        for m in [shapes::bumpy_blob(3), with_specks(&shapes::icosphere(1.0, 3), 5, 1e-3)] {
+            for target in [Target::Ratio(0.5), Target::Ratio(0.1)] {
+                let o = options(engine, target);
+                let strict = run(&m, &o);
+                if strict.report.stop != StopReason::TargetReached {
+                    continue;
+                }
+                for ladder in [Stage::AUTO.to_vec(), vec![Stage::Turn, Stage::Border]] {
+                    let out = run(&m, &o.clone().with_ladder(ladder));
+                    assert_eq!(out.mesh, strict.mesh);
+                    assert_eq!(out.record, strict.record);
+                    assert!(out.report.relaxed.is_empty());
+                }
+            }
+        }
+    });
+}
+
+#[test]
+fn the_ladder_does_not_depend_on_the_thread_count() {
+    let m = with_specks(&shapes::torus(1.0, 0.01, 48, 8), 20, 1e-3);
+    for engine in [Engine::Greedy, Engine::Passes] {
+        let o = options(engine, Target::Ratio(0.005)).with_seams(Seams::Auto);
+        let runs: Vec<_> = [1, 4]
+            .into_iter()
+            .map(|threads| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap()
+                    .install(|| run(&m, &o))
+            })
+            .collect();
+        assert_eq!(runs[0], runs[1], "{engine:?}");
+        assert!(!runs[0].report.relaxed.is_empty());
+    }
+}
+
+fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
+#[test]
+fn the_damaged_helmet_reaches_10_and_2_percent_under_auto() {
+    let shared = match std::env::var_os("CURVLOD_SHARED") {
+        Some(d) => std::path::PathBuf::from(d),
+        None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
+    };
+    let path = shared.join("meshes/meshlab/sample/gltf/DamagedHelmet/DamagedHelmet.gltf");
+    if !path.exists() {
+        skip(&format!("skipping: {} not found", path.display()));
+        return;
+    }
+    let m = curvlod_io::read(&path).unwrap().mesh;
+    let before = m.topology_report();
+    each_engine(|engine| {
+        for ratio in [0.1, 0.02] {
+            let o = options(engine, Target::Ratio(ratio)).with_seams(Seams::Auto);
+            let out = run(&m, &o);
+            let r = &out.report;
+            let target = r.target_triangles;
+            assert!(
+                r.triangles <= target + target / 100 + 1,
+                "{engine:?} {ratio}: {r:?}"
+            );
+            assert!(!r.relaxed.is_empty());
+            let after = out.mesh.topology_report();
+            assert!(after.nonmanifold_edges <= before.nonmanifold_edges);
+            assert_eq!(after.misoriented_edges, 0, "{engine:?} {ratio}");
+        }
+    });
+}
