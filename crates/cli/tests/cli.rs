@@ -355,3 +355,71 @@ fn a_curvature_glb_shows_its_colours_on_a_matte_material() {
     let o = curvlod(&["info", out.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn the_ladder_prunes_specks_says_which_stages_it_used_and_refuses_unknown_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = dir.path().join("sphere.obj");
+    let o = curvlod(&[
+        "simplify",
+        "builtin:sphere",
+        "-o",
+        sphere.to_str().unwrap(),
+        "--ratio",
+        "1",
+        "--no-attributes",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // 30 separate triangles of side 1e-3 beside the unit sphere.
+    let mut text = std::fs::read_to_string(&sphere).unwrap();
+    let vertices = text.lines().filter(|l| l.starts_with("v ")).count();
+    for i in 0..30 {
+        let x = 2.0 + 0.1 * i as f32;
+        text += &format!("v {x} 0 0\nv {} 0 0\nv {x} 0.001 0\n", x + 0.001);
+        let n = vertices + 3 * i;
+        text += &format!("f {} {} {}\n", n + 1, n + 2, n + 3);
+    }
+    let specks = dir.path().join("specks.obj");
+    std::fs::write(&specks, text).unwrap();
+    let out = dir.path().join("out.obj");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "simplify",
+            specks.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--ratio",
+            "0.01",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = curvlod(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let strict = run(&[]);
+    assert_eq!(strict["relaxed"], serde_json::json!([]), "{strict}");
+    assert_eq!(strict["pruned"]["components"], 0);
+    let auto = run(&["--seams", "auto"]);
+    let target = auto["target_triangles"].as_u64().unwrap();
+    assert!(auto["triangles"].as_u64().unwrap() <= target + 1, "{auto}");
+    assert_eq!(auto["pruned"]["components"], 30, "{auto}");
+    assert_eq!(auto["relaxed"][0]["stage"], "prune", "{auto}");
+    let back = curvlod(&["info", out.to_str().unwrap(), "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
+    assert_eq!(info["components"], 1, "{info}");
+    // An explicit ladder without pruning keeps the specks.
+    let turn = run(&["--ladder", "turn,border"]);
+    assert_eq!(turn["pruned"]["components"], 0, "{turn}");
+    let o = curvlod(&[
+        "simplify",
+        specks.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--ratio",
+        "0.1",
+        "--ladder",
+        "sloppy",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

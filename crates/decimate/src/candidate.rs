@@ -111,7 +111,8 @@ impl State<'_> {
         match REQUIRED_EDGE[kind] {
             None => true,
             Some(EdgeKind::Boundary) => {
-                count == 1 || (count == 2 && self.free_borders && to == VertexKind::Manifold.index())
+                count == 1
+                    || (count == 2 && self.free_borders && to == VertexKind::Manifold.index())
             }
             Some(EdgeKind::Seam) => {
                 count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)

@@ -84,7 +84,11 @@ impl State<'_> {
     /// classified again.
     fn reclassify_around(&mut self, k: u32) {
         let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
-        let mut near: Vec<u32> = self.faces(k).iter().flat_map(|&f| self.tris[f as usize]).collect();
+        let mut near: Vec<u32> = self
+            .faces(k)
+            .iter()
+            .flat_map(|&f| self.tris[f as usize])
+            .collect();
         near.sort_unstable();
         near.dedup();
         for v in near {

@@ -212,7 +212,8 @@ impl State<'_> {
             }
             let sr = slot(&t, r);
             let (x, y) = (t[(sr + 1) % 3], t[(sr + 2) % 3]);
-            let pinches = |z: u32, s: &Scratch| shared_neighbour(z, s) && !self.closes_hole(r, k, z);
+            let pinches =
+                |z: u32, s: &Scratch| shared_neighbour(z, s) && !self.closes_hole(r, k, z);
             if pinches(x, s) || pinches(y, s) {
                 return Err(Refusal::Invalid(Blocker::LinkCondition));
             }
@@ -315,7 +316,6 @@ impl State<'_> {
     /// Why no collapse of edge `(a, b)` passes the kind rules ([`State::evaluate_on`] gave
     /// none): the blocker of the end that could otherwise move.
     fn kind_blocker(&self, a: u32, b: u32, count: usize, ef: [u32; 2]) -> Blocker {
-
         let pinned = |v: u32| {
             matches!(
                 self.kind[v as usize],

@@ -4,7 +4,7 @@
 //! shape built to need them.
 
 use curvlod_decimate::{
-    simplify, Blocker, Engine, Seams, SimplifyOptions, Simplified, Stage, StopReason, Target,
+    simplify, Blocker, Engine, Seams, Simplified, SimplifyOptions, Stage, StopReason, Target,
 };
 use curvlod_mesh::{shapes, Mesh, Vec3};
 
@@ -153,7 +153,11 @@ fn a_flip_bound_thin_torus_reaches_further_with_the_wider_turn_limit_and_flips_n
         let o = options(engine, Target::Triangles(24));
         let strict = run(&m, &o);
         assert!(strict.report.triangles > 24, "{:?}", strict.report);
-        assert!(strict.report.blocked.get(Blocker::Flip) > 0, "{:?}", strict.report);
+        assert!(
+            strict.report.blocked.get(Blocker::Flip) > 0,
+            "{:?}",
+            strict.report
+        );
         assert_eq!(turned_over(&m, &strict), 0);
         let out = run(&m, &o.clone().with_ladder(vec![Stage::Turn]));
         let r = &out.report;
@@ -227,7 +231,10 @@ fn free_borders_close_small_holes_and_keep_the_surface_manifold() {
 #[test]
 fn levels_the_strict_rules_reach_do_not_change() {
     each_engine(|engine| {
-        for m in [shapes::bumpy_blob(3), with_specks(&shapes::icosphere(1.0, 3), 5, 1e-3)] {
+        for m in [
+            shapes::bumpy_blob(3),
+            with_specks(&shapes::icosphere(1.0, 3), 5, 1e-3),
+        ] {
             for target in [Target::Ratio(0.5), Target::Ratio(0.1)] {
                 let o = options(engine, target);
                 let strict = run(&m, &o);
@@ -302,7 +309,10 @@ fn the_damaged_helmet_reaches_10_percent_and_gets_further_at_2_percent_under_aut
             } else {
                 // Not reached (flips, seam junctions on borders and UV folds stop it), but
                 // further than permissive seams alone, and the report says why.
-                assert!(r.triangles < seams_only.triangles, "{engine:?} {ratio}: {r:?}");
+                assert!(
+                    r.triangles < seams_only.triangles,
+                    "{engine:?} {ratio}: {r:?}"
+                );
                 assert!(r.blocked.total() > 0);
             }
             assert_eq!(r.relaxed[0].stage, Stage::Seams);

@@ -247,3 +247,50 @@ fn levels_measure_the_same_at_any_thread_count() {
         assert_eq!(one, run(3), "{measure:?}");
     }
 }
+
+/// A sphere with `count` separate triangles of side 1e-3 beside it.
+fn sphere_with_specks(count: usize) -> curvlod_mesh::Mesh {
+    let s = shapes::icosphere(1.0, 4);
+    let mut positions = s.positions().to_vec();
+    let mut triangles = s.triangles().to_vec();
+    for i in 0..count {
+        let c = curvlod_mesh::Vec3::new(2.0 + 0.1 * i as f32, 0.0, 0.0);
+        let n = positions.len() as u32;
+        positions.extend([
+            c,
+            c + curvlod_mesh::Vec3::X * 1e-3,
+            c + curvlod_mesh::Vec3::Y * 1e-3,
+        ]);
+        triangles.push([n, n + 1, n + 2]);
+    }
+    curvlod_mesh::Mesh::from_triangles(positions, triangles).unwrap()
+}
+
+#[test]
+fn a_chain_whose_coarsest_level_needs_pruning_replays_it_and_says_which_levels_needed_it() {
+    let mesh = sphere_with_specks(40);
+    let options = quick()
+        .with_levels(Levels::Ratios(vec![1.0, 0.1, 0.005]))
+        .with_simplify(SimplifyOptions::default().with_seams(curvlod_decimate::Seams::Auto));
+    let chain = LodChain::build(&mesh, &options, &|_| {}).unwrap();
+    let summaries = chain.summaries();
+    let components: Vec<usize> = chain
+        .levels
+        .iter()
+        .map(|l| l.mesh.topology_report().components)
+        .collect();
+    // The 10 % level is reached with the specks still there; the 0.5 % one only without them.
+    assert_eq!(components, [41, 41, 1], "{summaries:?}");
+    let last = &chain.levels[2];
+    assert!(last.mesh.triangle_count() <= last.target_triangles + 1);
+    assert_eq!(chain.report.pruned.components, 40);
+    assert!(summaries[1].relaxed.is_empty(), "{summaries:?}");
+    assert_eq!(summaries[2].relaxed, ["prune"], "{summaries:?}");
+    // The replayed coarsest level is the run's own output.
+    let run = simplify(
+        &mesh,
+        &options.simplify.clone().with_target(Target::Ratio(0.005)),
+    )
+    .unwrap();
+    assert_eq!(last.mesh, run.mesh);
+}
