@@ -24,7 +24,8 @@ pub struct LodJob {
     #[serde(with = "engine_serde", default)]
     pub engine: Engine,
     /// How seams constrain the collapses, written `"strict"`, `"permissive"` or `"auto"`.
-    /// Default `auto`: strict for every level strict seams reach, permissive below. A record
+    /// Default `auto`: strict for every level the strict rules reach, the escalation ladder
+    /// (`curvlod_decimate::Stage::AUTO`) below. A record
     /// without it was made before there was a choice, with strict seams.
     #[serde(with = "seams_serde", default)]
     pub seams: Seams,

@@ -69,8 +69,9 @@ pub struct LodFlags {
     /// cheapest-first order).
     #[arg(long, value_enum, default_value_t = super::EngineArg::default_engine())]
     pub engine: super::EngineArg,
-    /// How seams constrain the collapses: `auto` keeps them for every level it can and lets
-    /// the coarser levels cross them (the report's `permissive_from` says where).
+    /// How seams constrain the collapses: `auto` keeps them (and every other rule) for every
+    /// level it can, then climbs the escalation ladder for the coarser levels (permissive
+    /// seams, pruning, flips only, free borders; the report's `relaxed` says where).
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
     pub seams: super::SeamsArg,
     /// Also write each level as its own GLB, OUT_LOD<k>.glb.
