@@ -167,10 +167,14 @@ pub enum Stage {
 }
 
 impl Stage {
-    /// The ladder of [`Seams::Auto`]: seams first (textures bend but stay on their charts), then
-    /// pruning (pieces below the level's error are invisible at that level), then the flip
+    /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
+    /// bend but stay on their charts), then pruning (pieces below the level's error are
+    /// invisible at that level). Neither loosens a geometric check; [`Stage::ALL`] adds those.
+    pub const AUTO: [Stage; 2] = [Stage::Seams, Stage::Prune];
+
+    /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then the flip
     /// limit, then borders (holes and outlines change last).
-    pub const AUTO: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Turn, Stage::Border];
+    pub const ALL: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Turn, Stage::Border];
 
     /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"turn"`,
     /// `"border"`.

@@ -241,7 +241,7 @@ fn levels_the_strict_rules_reach_do_not_change() {
                 if strict.report.stop != StopReason::TargetReached {
                     continue;
                 }
-                for ladder in [Stage::AUTO.to_vec(), vec![Stage::Turn, Stage::Border]] {
+                for ladder in [Stage::ALL.to_vec(), vec![Stage::Turn, Stage::Border]] {
                     let out = run(&m, &o.clone().with_ladder(ladder));
                     assert_eq!(out.mesh, strict.mesh);
                     assert_eq!(out.record, strict.record);

@@ -71,7 +71,7 @@ pub struct LodFlags {
     pub engine: super::EngineArg,
     /// How seams constrain the collapses: `auto` keeps them (and every other rule) for every
     /// level it can, then climbs the escalation ladder for the coarser levels (permissive
-    /// seams, pruning, flips only, free borders; the report's `relaxed` says where).
+    /// seams, then pruning of small pieces; the report's `relaxed` says where).
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
     pub seams: super::SeamsArg,
     /// Also write each level as its own GLB, OUT_LOD<k>.glb.

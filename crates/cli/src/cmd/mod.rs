@@ -53,9 +53,8 @@ pub enum SeamsArg {
     Strict,
     /// Collapses may cross seams where the attributes barely jump; UV charts do not fold.
     Permissive,
-    /// Strict while it can reach the target, then the escalation ladder (permissive seams,
-    /// pruning small pieces, only true flips refused, free borders; the report says which
-    /// stage each level needed).
+    /// Strict while it can reach the target, then the escalation ladder: permissive seams,
+    /// then pruning small pieces (the report says which stage each level needed).
     Auto,
 }
 
