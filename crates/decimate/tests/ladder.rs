@@ -323,3 +323,27 @@ fn the_damaged_helmet_reaches_10_percent_and_gets_further_at_2_percent_under_aut
         }
     });
 }
+
+#[test]
+fn double_sided_specks_are_pruned_with_their_back_sides() {
+    each_engine(|engine| {
+        let m = with_specks(&shapes::icosphere(1.0, 4), 20, 1e-3);
+        // Every speck also as its back side (the other winding over the same positions).
+        let mut triangles = m.triangles().to_vec();
+        let sphere = shapes::icosphere(1.0, 4).triangle_count();
+        let backs: Vec<[u32; 3]> = triangles[sphere..]
+            .iter()
+            .map(|t| [t[0], t[2], t[1]])
+            .collect();
+        triangles.extend(backs);
+        let m = Mesh::from_triangles(m.positions().to_vec(), triangles).unwrap();
+        let o = options(engine, Target::Ratio(0.005)).with_seams(Seams::Auto);
+        let out = run(&m, &o);
+        let r = &out.report;
+        assert_eq!((r.pruned.components, r.pruned.triangles), (20, 40), "{r:?}");
+        assert_eq!(r.triangles, out.mesh.triangle_count());
+        assert!(r.triangles <= r.target_triangles + 1, "{r:?}");
+        assert_eq!(out.mesh.topology_report().components, 1);
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+    });
+}
