@@ -102,9 +102,9 @@ def reach(args, gltfpack):
     print(f"gltfpack `{args.gltfpack_flags} -noq`, curvlod `simplify {args.curvlod_flags}`; "
           "distances relative to the input's bounding-box diagonal; texture deviation likewise, "
           "off-atlas as a share of the level's samples.\n")
-    print("| input | ratio | tool | target | triangles | Hausdorff | RMS | texture RMS | "
+    print("| input | ratio | tool | triangles | Hausdorff | RMS | texture RMS | "
           "texture max | off atlas |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for src in args.inputs:
             name = os.path.basename(src)
@@ -120,7 +120,7 @@ def reach(args, gltfpack):
                     rows.append((label, json.loads(run([args.error_binary, src, cl]).splitlines()[0])))
                 for tool, m in rows:
                     off = m.get("off_atlas")
-                    print(f"| {name} | {ratio} | {tool} | - | {m['triangles']} | "
+                    print(f"| {name} | {ratio} | {tool} | {m['triangles']} | "
                           f"{m['hausdorff']:.3e} | {m['rms']:.3e} | {fmt(m.get('texture_rms'))} | "
                           f"{fmt(m.get('texture_max'))} | {'-' if off is None else f'{off:.3f}'} |")
 

@@ -8,7 +8,7 @@ the last collapses were refused) and a summary per ratio, over every mesh and ov
 least 1 000 triangles. `--json FILE` also writes every row.
 
     python3 tools/reach.py --bin target/release/curvlod [--ratios 0.1,0.02,0.005] \
-        [--shared ../shared] [-- EXTRA SIMPLIFY ARGS]
+        [--shared ../shared] [--misses] [-- EXTRA SIMPLIFY ARGS]
 """
 
 import argparse
@@ -65,6 +65,8 @@ def main():
     ap.add_argument("--timeout", type=float, default=120)
     ap.add_argument("--json", help="write every row here")
     ap.add_argument("--only", help="only meshes whose name contains this")
+    ap.add_argument("--misses", action="store_true",
+                    help="list only the rows that miss their target (the summary is of all)")
     ap.add_argument("extra", nargs="*", help="extra arguments for simplify (after --)")
     a = ap.parse_args()
     ratios = [float(r) for r in a.ratios.split(",")]
@@ -95,6 +97,8 @@ def main():
     print("| mesh | ratio | input | target | reached | within 1 % | stop | most refused by |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
+        if a.misses and r["ok"] is not False:
+            continue
         ok = {True: "yes", False: "**no**", None: "error"}[r["ok"]]
         print(f"| {r['mesh']} | {r['ratio']} | {r['input']} | {r['target']} | {r['triangles']} "
               f"| {ok} | {r['stop']} | {r['why']} |")
