@@ -38,10 +38,7 @@ fn run(args: &[String]) -> anyhow::Result<()> {
         if spec == "none" {
             options = options.with_attributes(false);
         } else {
-            let w: Vec<f32> = spec
-                .split(',')
-                .map(str::parse)
-                .collect::<Result<_, _>>()?;
+            let w: Vec<f32> = spec.split(',').map(str::parse).collect::<Result<_, _>>()?;
             anyhow::ensure!(w.len() == 3, "{spec}: three weights, normal,uv,color");
             options = options.with_attribute_weights(
                 AttributeWeights::default()
