@@ -8,6 +8,8 @@ use curvlod_decimate::{
 };
 use curvlod_mesh::{shapes, Mesh, Vec3};
 
+mod support;
+
 fn each_engine(test: impl Fn(Engine)) {
     for engine in [Engine::Greedy, Engine::Passes] {
         test(engine);
@@ -272,26 +274,12 @@ fn the_ladder_does_not_depend_on_the_thread_count() {
     }
 }
 
-fn skip(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("{why}");
-}
-
 #[test]
 fn the_damaged_helmet_reaches_10_percent_and_gets_further_at_2_percent_under_auto() {
-    let shared = match std::env::var_os("CURVLOD_SHARED") {
-        Some(d) => std::path::PathBuf::from(d),
-        None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
-    };
-    let path = shared.join("meshes/meshlab/sample/gltf/DamagedHelmet/DamagedHelmet.gltf");
-    if !path.exists() {
-        skip(&format!("skipping: {} not found", path.display()));
+    let Some(m) = support::shared_mesh("meshlab/sample/gltf/DamagedHelmet/DamagedHelmet.gltf")
+    else {
         return;
-    }
-    let m = curvlod_io::read(&path).unwrap().mesh;
+    };
     let before = m.topology_report();
     each_engine(|engine| {
         for ratio in [0.1, 0.02] {

@@ -1,7 +1,5 @@
 //! End-to-end properties of `simplify` on shapes generated in code.
 
-use std::cell::Cell;
-
 use curvlod_decimate::{
     most_important, rank_normalized, simplify, Blocker, Engine, Guidance, GuidanceForm, Seams,
     SimplifyOptions, StopReason, Target,
@@ -9,18 +7,8 @@ use curvlod_decimate::{
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
 
-thread_local! {
-    /// The engine the options of this thread's test use (see [`each_engine`]).
-    static ENGINE: Cell<Engine> = const { Cell::new(Engine::Greedy) };
-}
-
-/// Runs `test` once with each engine: every property here holds for both.
-fn each_engine(test: impl Fn()) {
-    for engine in [Engine::Greedy, Engine::Passes] {
-        ENGINE.set(engine);
-        test();
-    }
-}
+mod support;
+use support::{each_engine, shared_mesh, ENGINE};
 
 /// The default options, with the engine of [`each_engine`].
 fn defaults() -> SimplifyOptions {
@@ -697,30 +685,14 @@ fn permissive_seams_do_not_depend_on_the_thread_count() {
     }
 }
 
-/// A test that cannot run here skips with `why`; under CI (`CI=true`) that is a failure.
-fn skip(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("{why}");
-}
-
 #[test]
 fn auto_seams_reach_the_textured_bunnys_target_that_strict_seams_miss() {
-    let shared = match std::env::var_os("CURVLOD_SHARED") {
-        Some(d) => std::path::PathBuf::from(d),
-        None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
-    };
     // CesiumMilkTruck is not here: at 2 % it stops at 78 of 72 (link condition).
-    let name = "meshes/meshlab/sample/bunny10k_textured.obj";
+    let name = "meshlab/sample/bunny10k_textured.obj";
     {
-        let path = shared.join(name);
-        if !path.exists() {
-            skip(&format!("skipping: {} not found", path.display()));
+        let Some(m) = shared_mesh(name) else {
             return;
-        }
-        let m = curvlod_io::read(&path).unwrap().mesh;
+        };
         each_engine(|| {
             let strict = simplify(&m, &defaults().with_target(Target::Ratio(0.02))).unwrap();
             let target = strict.report.target_triangles;

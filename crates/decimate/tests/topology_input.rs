@@ -1,36 +1,16 @@
 //! Inconsistently wound, double-sided and duplicated input: simplified as the surface it
 //! stands for, and written back as it came (see the decimate crate's `orient` and `twins`).
 
-use std::cell::Cell;
-
-use curvlod_decimate::{simplify, Engine, SimplifyOptions, StopReason, Target};
+use curvlod_decimate::{simplify, SimplifyOptions, StopReason, Target};
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, MeshParts, Vec3};
 
-thread_local! {
-    static ENGINE: Cell<Engine> = const { Cell::new(Engine::Greedy) };
-}
-
-/// Runs `test` once with each engine.
-fn each_engine(test: impl Fn()) {
-    for engine in [Engine::Greedy, Engine::Passes] {
-        ENGINE.set(engine);
-        test();
-    }
-}
+mod support;
+use support::{each_engine, shared_mesh, ENGINE};
 
 fn to(n: usize) -> SimplifyOptions {
     SimplifyOptions::default()
         .with_engine(ENGINE.get())
         .with_target(Target::Triangles(n))
-}
-
-/// A test that cannot run here skips with `why`; under CI (`CI=true`) that is a failure.
-fn skip(why: &str) {
-    assert!(
-        std::env::var("CI").as_deref() != Ok("true"),
-        "CI=true, but this test cannot run: {why}"
-    );
-    eprintln!("{why}");
 }
 
 /// Whether the record of `out` replays on `input` to its output: the same positions,
@@ -205,20 +185,6 @@ fn a_sphere_with_every_third_face_turned_simplifies_like_the_consistent_one() {
         assert!(out.mesh.topology_report().misoriented_edges > 0);
         assert!(replays(&bad, &out));
     });
-}
-
-/// The mesh `name` of ../shared/meshes (`CURVLOD_SHARED` overrides), or `None` after a skip.
-fn shared_mesh(name: &str) -> Option<Mesh> {
-    let shared = match std::env::var_os("CURVLOD_SHARED") {
-        Some(d) => std::path::PathBuf::from(d),
-        None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
-    };
-    let path = shared.join("meshes").join(name);
-    if !path.exists() {
-        skip(&format!("skipping: {} not found", path.display()));
-        return None;
-    }
-    Some(curvlod_io::read(&path).unwrap().mesh)
 }
 
 #[test]

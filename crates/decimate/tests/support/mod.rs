@@ -1,0 +1,46 @@
+//! What the decimate crate's test files share: the engine each test runs with, the skip that
+//! fails under CI, and the meshes of ../shared.
+// Each test file compiles this module on its own and uses a part of it.
+#![allow(dead_code)]
+
+use std::cell::Cell;
+
+use curvlod_decimate::Engine;
+use curvlod_mesh::Mesh;
+
+thread_local! {
+    /// The engine the options of this thread's test use (see [`each_engine`]).
+    pub static ENGINE: Cell<Engine> = const { Cell::new(Engine::Greedy) };
+}
+
+/// Runs `test` once with each engine, [`ENGINE`] set to it: what is tested holds for both.
+pub fn each_engine(test: impl Fn()) {
+    for engine in [Engine::Greedy, Engine::Passes] {
+        ENGINE.set(engine);
+        test();
+    }
+}
+
+/// A test that cannot run here skips with `why`; under CI (`CI=true`) that is a failure.
+pub fn skip(why: &str) {
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "CI=true, but this test cannot run: {why}"
+    );
+    eprintln!("{why}");
+}
+
+/// The mesh `name` of ../shared/meshes (`CURVLOD_SHARED` overrides the folder), or `None`
+/// after a [`skip`] when it is not there.
+pub fn shared_mesh(name: &str) -> Option<Mesh> {
+    let shared = match std::env::var_os("CURVLOD_SHARED") {
+        Some(d) => std::path::PathBuf::from(d),
+        None => std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"),
+    };
+    let path = shared.join("meshes").join(name);
+    if !path.exists() {
+        skip(&format!("skipping: {} not found", path.display()));
+        return None;
+    }
+    Some(curvlod_io::read(&path).unwrap().mesh)
+}
