@@ -166,6 +166,50 @@ impl Polygon {
         }
     }
 
+    /// The parts with `p[axis] <= plane` (`below`) and `p[axis] >= plane` (`above`), in one
+    /// pass: each crossing is computed once and both parts get it bit for bit. A corner on
+    /// the plane goes to both; an edge crosses only between corners strictly on either side.
+    fn split_into(&self, axis: usize, plane: f64, below: &mut Polygon, above: &mut Polygon) {
+        below.n = 0;
+        above.n = 0;
+        let (lo, hi) = self.range(axis);
+        // Wholly on one side (the common case when slicing a small polygon): one copy.
+        if hi <= plane {
+            below.copy_from(self);
+            return;
+        }
+        if lo >= plane {
+            above.copy_from(self);
+            return;
+        }
+        for i in 0..self.n {
+            let next = if i + 1 == self.n { 0 } else { i + 1 };
+            let (a, b) = (self.v[i], self.v[next]);
+            if a[axis] <= plane && below.n < 9 {
+                below.v[below.n] = a;
+                below.n += 1;
+            }
+            if a[axis] >= plane && above.n < 9 {
+                above.v[above.n] = a;
+                above.n += 1;
+            }
+            if (a[axis] < plane && b[axis] > plane) || (a[axis] > plane && b[axis] < plane) {
+                let t = (plane - a[axis]) / (b[axis] - a[axis]);
+                let mut p = a + (b - a) * t;
+                // The crossing lies on the plane; say so exactly.
+                p[axis] = plane;
+                if below.n < 9 {
+                    below.v[below.n] = p;
+                    below.n += 1;
+                }
+                if above.n < 9 {
+                    above.v[above.n] = p;
+                    above.n += 1;
+                }
+            }
+        }
+    }
+
     /// The part inside the slab `lo <= p[axis] <= lo + width`, into `out` (`tmp` is scratch).
     fn slab_into(&self, axis: usize, lo: f64, width: f64, tmp: &mut Polygon, out: &mut Polygon) {
         self.clip_into(axis, lo, true, tmp);
@@ -178,6 +222,12 @@ impl Polygon {
         let (mut tmp, mut out) = (Polygon::EMPTY, Polygon::EMPTY);
         self.slab_into(axis, lo, width, &mut tmp, &mut out);
         out
+    }
+
+    /// `other`'s corners (only the `n` in use: a whole-struct copy is a 224-byte `memcpy`).
+    fn copy_from(&mut self, other: &Polygon) {
+        self.v[..other.n].copy_from_slice(&other.v[..other.n]);
+        self.n = other.n;
     }
 
     fn range(&self, axis: usize) -> (f64, f64) {
@@ -307,12 +357,22 @@ fn slice(poly: &Polygon, axis: usize, mut cell: [u32; 3], out: &mut Vec<(u64, f6
         slice(poly, axis + 1, cell, out);
         return;
     }
-    let (mut tmp, mut piece) = (Polygon::EMPTY, Polygon::EMPTY);
-    for i in first..=last {
+    // A sweep along the axis: each cut splits what is left in one pass into the piece of
+    // slab i and the rest above it (half the clipping of cutting every slab from `poly`).
+    let mut piece = Polygon::EMPTY;
+    let mut rests = [Polygon::EMPTY; 2];
+    cell[axis] = first;
+    poly.split_into(axis, (first + 1) as f64, &mut piece, &mut rests[0]);
+    slice(&piece, axis + 1, cell, out);
+    for (k, i) in (first + 1..last).enumerate() {
         cell[axis] = i;
-        poly.slab_into(axis, i as f64, 1.0, &mut tmp, &mut piece);
+        let [a, b] = &mut rests;
+        let (rest, next) = if k % 2 == 0 { (&*a, b) } else { (&*b, a) };
+        rest.split_into(axis, (i + 1) as f64, &mut piece, next);
         slice(&piece, axis + 1, cell, out);
     }
+    cell[axis] = last;
+    slice(&rests[(last - first - 1) as usize % 2], axis + 1, cell, out);
 }
 
 /// The sums a voxel estimate needs, over triangles in normalized model units: Σ area·‖n‖₁
@@ -607,6 +667,55 @@ mod tests {
         }
         // Children of one parent are contiguous: the parent is the code shifted by 3.
         assert_eq!(morton([3, 5, 7]) >> 3, morton([1, 2, 3]));
+    }
+
+    #[test]
+    fn a_split_gives_both_slabs_and_slicing_covers_the_triangle() {
+        // Random triangles over a few cells: each split's two parts are the two half-space
+        // clips (same area to rounding), and the pieces `slice` cuts add up to the triangle.
+        let mut s = 987654321u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 5.0
+        };
+        let mut cut = 0;
+        for _ in 0..2000 {
+            let tri = [
+                DVec3::new(rnd(), rnd(), rnd()),
+                DVec3::new(rnd(), rnd(), rnd()),
+                DVec3::new(rnd(), rnd(), rnd()),
+            ];
+            let whole = Polygon::triangle(&tri);
+            let (area, moment) = whole.area_moment();
+            for axis in 0..3 {
+                let plane = 2.0;
+                let (mut below, mut above) = (Polygon::EMPTY, Polygon::EMPTY);
+                whole.split_into(axis, plane, &mut below, &mut above);
+                let (mut lo, mut hi) = (Polygon::EMPTY, Polygon::EMPTY);
+                whole.clip_into(axis, plane, false, &mut lo);
+                whole.clip_into(axis, plane, true, &mut hi);
+                let (a, b) = (below.area_moment().0, above.area_moment().0);
+                assert!((a - lo.area_moment().0).abs() <= 1e-12 * area.max(1.0));
+                assert!((b - hi.area_moment().0).abs() <= 1e-12 * area.max(1.0));
+                assert!((a + b - area).abs() <= 1e-12 * area.max(1.0), "{tri:?}");
+                assert!(below.v[..below.n].iter().all(|p| p[axis] <= plane));
+                assert!(above.v[..above.n].iter().all(|p| p[axis] >= plane));
+                cut += (a > 0.0 && b > 0.0) as usize;
+            }
+            let mut pieces = Vec::new();
+            slice(&whole, 0, [0; 3], &mut pieces);
+            let total: f64 = pieces.iter().map(|p| p.1).sum();
+            let centroid: DVec3 = pieces.iter().map(|p| p.2).sum();
+            assert!((total - area).abs() <= 1e-9 * area.max(1.0), "{tri:?}");
+            assert!((centroid - moment).length() <= 1e-9 * moment.length().max(1.0));
+            let mut codes: Vec<u64> = pieces.iter().map(|p| p.0).collect();
+            codes.sort_unstable();
+            codes.dedup();
+            assert_eq!(codes.len(), pieces.len(), "one piece per cell");
+        }
+        assert!(cut > 1000, "the sample must cut triangles, got {cut}");
     }
 
     #[test]
