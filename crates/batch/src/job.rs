@@ -4,7 +4,7 @@
 
 use anyhow::Context as _;
 use curvlod_curvature::ImportanceOptions;
-use curvlod_decimate::{Engine, Guidance, Seams};
+use curvlod_decimate::{Engine, Guidance, Seams, Stage};
 use curvlod_lod::{Coverage, Levels, LodOptions};
 use curvlod_mesh::Mesh;
 use curvlod_metrics::MetricsOptions;
@@ -29,6 +29,11 @@ pub struct LodJob {
     /// without it was made before there was a choice, with strict seams.
     #[serde(with = "seams_serde", default)]
     pub seams: Seams,
+    /// The escalation ladder, stages written `"seams"`, `"prune"`, `"turn"`, `"border"`, tried
+    /// in order for the levels the rules so far cannot reach. Empty (the default, and what a
+    /// record made before it existed holds): `Stage::AUTO` under `auto` seams, none otherwise.
+    #[serde(with = "ladder_serde", default)]
+    pub ladder: Vec<Stage>,
     /// Control-sphere radii (fractions of the longest bounding-box side unless `absolute`).
     pub radius: Vec<f64>,
     /// Radii in model units.
@@ -79,6 +84,7 @@ impl Default for LodJob {
             curvature_weight: 0.0,
             engine: Engine::default(),
             seams: Seams::Auto,
+            ladder: Vec::new(),
             radius: vec![0.02, 0.05, 0.1],
             absolute: false,
             cells_per_radius: None,
@@ -104,7 +110,8 @@ impl LodJob {
             .with_simplify(
                 curvlod_decimate::SimplifyOptions::default()
                     .with_engine(self.engine)
-                    .with_seams(self.seams),
+                    .with_seams(self.seams)
+                    .with_ladder(self.ladder.clone()),
             )
             .with_metrics(
                 MetricsOptions::default()
@@ -221,6 +228,32 @@ pub fn seams_name(seams: Seams) -> &'static str {
     seams.name()
 }
 
+/// The ladder as a list of stage names in JSON.
+mod ladder_serde {
+    use curvlod_decimate::Stage;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(ladder: &[Stage], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(ladder.iter().map(|stage| stage.name()))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Stage>, D::Error> {
+        Vec::<String>::deserialize(d)?
+            .iter()
+            .map(|name| {
+                Stage::ALL
+                    .into_iter()
+                    .find(|stage| stage.name() == name)
+                    .ok_or_else(|| {
+                        serde::de::Error::custom(format!(
+                            "unknown ladder stage {name:?}: expected \"seams\", \"prune\", \"turn\" or \"border\""
+                        ))
+                    })
+            })
+            .collect()
+    }
+}
+
 /// `Seams` as `"strict"` / `"permissive"` / `"auto"` in JSON.
 mod seams_serde {
     use curvlod_decimate::Seams;
@@ -239,5 +272,35 @@ mod seams_serde {
                 "unknown seams {other:?}: expected \"strict\", \"permissive\" or \"auto\""
             ))),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ladder_round_trips_by_name_an_old_record_has_none_and_a_wrong_name_is_an_error() {
+        let job = LodJob {
+            ladder: vec![Stage::Seams, Stage::Turn, Stage::Border],
+            ..LodJob::default()
+        };
+        let text = serde_json::to_string(&job).unwrap();
+        assert!(
+            text.contains(r#""ladder":["seams","turn","border"]"#),
+            "{text}"
+        );
+        assert_eq!(serde_json::from_str::<LodJob>(&text).unwrap(), job);
+        assert_eq!(job.lod_options().simplify.ladder, job.ladder);
+        // A record made before the ladder existed: the default, Auto's own ladder.
+        let mut old: serde_json::Value = serde_json::to_value(LodJob::default()).unwrap();
+        old.as_object_mut().unwrap().remove("ladder");
+        let old: LodJob = serde_json::from_value(old).unwrap();
+        assert_eq!(old, LodJob::default());
+        let wrong = text.replace(r#""turn""#, r#""sloppy""#);
+        let err = serde_json::from_str::<LodJob>(&wrong)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown ladder stage \"sloppy\""), "{err}");
     }
 }

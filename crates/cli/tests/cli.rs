@@ -356,10 +356,9 @@ fn a_curvature_glb_shows_its_colours_on_a_matte_material() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-#[test]
-fn the_ladder_prunes_specks_says_which_stages_it_used_and_refuses_unknown_stages() {
-    let dir = tempfile::tempdir().unwrap();
-    let sphere = dir.path().join("sphere.obj");
+/// The unit sphere with 30 separate triangles of side 1e-3 beside it, as OBJ in `dir`.
+fn sphere_with_specks(dir: &std::path::Path) -> std::path::PathBuf {
+    let sphere = dir.join("sphere.obj");
     let o = curvlod(&[
         "simplify",
         "builtin:sphere",
@@ -379,8 +378,15 @@ fn the_ladder_prunes_specks_says_which_stages_it_used_and_refuses_unknown_stages
         let n = vertices + 3 * i;
         text += &format!("f {} {} {}\n", n + 1, n + 2, n + 3);
     }
-    let specks = dir.path().join("specks.obj");
+    let specks = dir.join("specks.obj");
     std::fs::write(&specks, text).unwrap();
+    specks
+}
+
+#[test]
+fn the_ladder_prunes_specks_says_which_stages_it_used_and_refuses_unknown_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let specks = sphere_with_specks(dir.path());
     let out = dir.path().join("out.obj");
     let run = |extra: &[&str]| {
         let mut args = vec![
@@ -418,6 +424,54 @@ fn the_ladder_prunes_specks_says_which_stages_it_used_and_refuses_unknown_stages
         out.to_str().unwrap(),
         "--ratio",
         "0.1",
+        "--ladder",
+        "sloppy",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn lod_takes_the_ladder_too_and_its_coarsest_level_says_which_stages_it_needed() {
+    let dir = tempfile::tempdir().unwrap();
+    let specks = sphere_with_specks(dir.path());
+    let out = dir.path().join("chain.glb");
+    // The coarsest level's stages, and its components as `info` reads them back.
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "lod",
+            specks.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--ratios",
+            "1,0.01",
+            "--split",
+            "--json",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let o = curvlod(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let level = report["meshes"][0]["levels"][1].clone();
+        let coarsest = dir.path().join("chain_LOD1.glb");
+        let o = curvlod(&["info", coarsest.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (level, info["components"].as_u64().unwrap())
+    };
+    // The default (`--seams auto`) climbs seams, prune: the specks go.
+    let (level, components) = run(&[]);
+    assert_eq!(level["relaxed"], serde_json::json!(["prune"]), "{level}");
+    assert_eq!(components, 1, "{level}");
+    // A ladder without pruning keeps them, and says it needed no stage.
+    let (level, components) = run(&["--ladder", "seams,turn"]);
+    assert_eq!(level["relaxed"], serde_json::json!([]), "{level}");
+    assert_eq!(components, 31, "{level}");
+    let o = curvlod(&[
+        "lod",
+        specks.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
         "--ladder",
         "sloppy",
     ]);

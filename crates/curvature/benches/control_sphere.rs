@@ -2,6 +2,11 @@
 //! the 199k-triangle turbine blade and the 97k-triangle horse. Skips when they are absent.
 //! The same run against pymeshlab: `peers/curvature_bench.py`.
 //!
+//! `guided_vs_plain`: the second speed goal, on the turbine blade at 10 %: one plain
+//! simplification against the `--guided` preset's (its field, on 5 cells per radius at
+//! R = 0.05, and the guided simplification), in the same run, so that their ratio is what
+//! counts on a shared machine.
+//!
 //! `bounded`: meshes whose area over h² is large for their size, at R = 2 %, 5 % under the
 //! default voxel budget: trimesh's 100-triangle `soup.stl` (skipped when absent) and a
 //! generated 97 500-triangle lattice of internal faces. Their peak memory: run
@@ -13,7 +18,8 @@ mod heavy;
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use curvlod_curvature::{control_sphere, ControlSphereOptions};
+use curvlod_curvature::{control_sphere, importance, ControlSphereOptions, ImportanceOptions};
+use curvlod_decimate::{simplify, Guidance, SimplifyOptions, Target};
 
 const MESHES: [(&str, &str); 2] = [
     (
@@ -56,6 +62,23 @@ fn bench(c: &mut Criterion) {
         });
     } else {
         eprintln!("skipping {name}: {path} is not here");
+    }
+    group.finish();
+    let mut group = c.benchmark_group("guided_vs_plain");
+    group.sample_size(10);
+    if Path::new(path).exists() {
+        let mesh = curvlod_io::read(path).expect("the shared meshes read").mesh;
+        let plain = SimplifyOptions::default().with_target(Target::Ratio(0.1));
+        group.bench_function(format!("{name}_plain_0.1"), |b| {
+            b.iter(|| simplify(&mesh, &plain).unwrap())
+        });
+        group.bench_function(format!("{name}_guided_0.1"), |b| {
+            b.iter(|| {
+                let (w, _) = importance(&mesh, &ImportanceOptions::guided()).unwrap();
+                let guidance = Guidance::new(curvlod_curvature::GUIDED_WEIGHT, w);
+                simplify(&mesh, &plain.clone().with_guidance(Some(guidance))).unwrap()
+            })
+        });
     }
     group.finish();
     let mut group = c.benchmark_group("control_sphere_bounded");

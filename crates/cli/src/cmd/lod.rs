@@ -74,6 +74,11 @@ pub struct LodFlags {
     /// seams, then pruning of small pieces; the report's `relaxed` says where).
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
     pub seams: super::SeamsArg,
+    /// The escalation ladder for the levels the rules so far cannot reach, stages separated
+    /// by commas, tried in order (default: `seams,prune` under `--seams auto`, none
+    /// otherwise; `seams,prune,turn,border` is every stage).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub ladder: Vec<super::StageArg>,
     /// Also write each level as its own GLB, OUT_LOD<k>.glb.
     #[arg(long)]
     pub split: bool,
@@ -117,6 +122,7 @@ impl LodFlags {
             curvature_weight: self.curvature.curvature_weight,
             engine: self.engine.into(),
             seams: self.seams.into(),
+            ladder: self.ladder.iter().map(|&s| s.into()).collect(),
             radius: self.curvature.radius.clone(),
             absolute: self.curvature.absolute,
             split: self.split,

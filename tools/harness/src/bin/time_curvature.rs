@@ -3,7 +3,8 @@
 //! same thing.
 //!
 //! Run: `cargo run --release -p curvlod-harness --bin time_curvature -- MESH... [--repeat N]
-//! [--radius R,R,...]`. `lattice:N` is the lattice of internal faces of an N³ grid of cubes
+//! [--radius R,R,...] [--cells-per-radius C]` (C = 5 with `--radius 0.05` is the `--guided`
+//! preset's field). `lattice:N` is the lattice of internal faces of an N³ grid of cubes
 //! (6 N² (N + 1) triangles), generated.
 
 use std::time::Instant;
@@ -43,6 +44,7 @@ fn digest(field: &CurvatureField) -> u64 {
 fn main() {
     let mut repeat = 5usize;
     let mut radii = vec![0.02, 0.05, 0.1];
+    let mut cells_per_radius = None;
     let mut paths = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -56,11 +58,20 @@ fn main() {
                 .next()
                 .and_then(|r| r.split(',').map(|x| x.parse().ok()).collect())
                 .expect("--radius R,R,...");
+        } else if a == "--cells-per-radius" {
+            cells_per_radius = Some(
+                args.next()
+                    .and_then(|c| c.parse().ok())
+                    .expect("--cells-per-radius C"),
+            );
         } else {
             paths.push(a);
         }
     }
-    let options = ControlSphereOptions::default();
+    let mut options = ControlSphereOptions::default();
+    if let Some(c) = cells_per_radius {
+        options = options.with_cells_per_radius(c);
+    }
     for path in paths {
         let mesh = match path.strip_prefix("lattice:") {
             Some(n) => heavy::lattice(n.parse().expect("lattice:N")),
