@@ -5,9 +5,13 @@
 #   tools/callgrind_digest.sh cg.a cg.b ...
 set -eu
 function=${FUNCTION:-BallGrid::sample_block}
+# The default's label is the one BENCHMARKS.md's earlier blocks carry; another function is
+# labelled by its own name.
+label="ball queries"
+if [ -n "${FUNCTION:-}" ]; then label="$FUNCTION"; fi
 for f in "$@"; do
     total=$(callgrind_annotate "$f" 2>/dev/null | awk '/PROGRAM TOTALS/ {print $1; exit}')
     part=$(callgrind_annotate --inclusive=yes "$f" 2>/dev/null |
         awk -v fn="$function " 'index($0, fn) {print $1; exit}')
-    printf '%-12s total %s  ball queries %s\n' "$(basename "$f")" "$total" "$part"
+    printf '%-12s total %s  %s %s\n' "$(basename "$f")" "$total" "$label" "$part"
 done

@@ -604,6 +604,16 @@ fn level(finest: &[Piece], depth: u32, d: u32, placement: PointPlacement) -> Lev
 mod tests {
     use super::*;
 
+    /// A deterministic LCG of uniform values in `[lo, hi)`.
+    fn uniform(mut seed: u64, lo: f64, hi: f64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (seed >> 11) as f64 / (1u64 << 53) as f64 * (hi - lo)
+        }
+    }
+
     #[test]
     fn floor_and_ceil_without_the_library_calls_agree_with_them() {
         let mut xs = vec![
@@ -673,13 +683,7 @@ mod tests {
     fn a_split_gives_both_slabs_and_slicing_covers_the_triangle() {
         // Random triangles over a few cells: each split's two parts are the two half-space
         // clips (same area to rounding), and the pieces `slice` cuts add up to the triangle.
-        let mut s = 987654321u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 5.0
-        };
+        let mut rnd = uniform(987654321, 0.0, 5.0);
         let mut cut = 0;
         for _ in 0..2000 {
             let tri = [
@@ -722,13 +726,7 @@ mod tests {
     fn separating_axis_test_agrees_with_clipping_on_random_triangles() {
         // A deterministic LCG: the overlap test must say "yes" whenever clipping finds area,
         // and a clear separation must say "no".
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 3.0 - 1.0
-        };
+        let mut rnd = uniform(12345, -1.0, 2.0);
         let mut overlaps = 0;
         for _ in 0..2000 {
             let tri = [
