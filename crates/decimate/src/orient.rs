@@ -15,6 +15,8 @@
 
 use std::collections::VecDeque;
 
+use rayon::prelude::*;
+
 use crate::adjacency::{FaceLists, DEAD};
 
 /// Turns triangle `f` over: its slots 1 and 2 swap, in `tris` and (if present) `corners`.
@@ -63,14 +65,19 @@ pub(crate) fn orient(
         }
         other
     };
-    // Nothing to do unless some two-triangle edge is wound the same way by both.
-    let inconsistent = (0..tris.len()).any(|f| {
-        tris[f][0] != DEAD
-            && (0..3).any(|i| {
-                let t = tris[f];
-                neighbour(tris, f, i).is_some_and(|g| runs(&tris[g], t[i], t[(i + 1) % 3]))
-            })
-    });
+    // Nothing to do unless some two-triangle edge is wound the same way by both. Every
+    // triangle is looked at (a consistent mesh, the common case, has no early exit), so in
+    // parallel: only a yes or no comes out, the same at any thread count.
+    let inconsistent = {
+        let tris: &[[u32; 3]] = tris;
+        (0..tris.len()).into_par_iter().any(|f| {
+            tris[f][0] != DEAD
+                && (0..3).any(|i| {
+                    let t = tris[f];
+                    neighbour(tris, f, i).is_some_and(|g| runs(&tris[g], t[i], t[(i + 1) % 3]))
+                })
+        })
+    };
     if !inconsistent {
         return Vec::new();
     }
