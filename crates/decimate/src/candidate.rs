@@ -156,12 +156,14 @@ impl State<'_> {
         let mut pairs = [[0u32; 2]; MAX_PAIRS];
         let mut npairs = 0;
         let mut crossing = false;
-        let multi = |v: u32| self.kind[v as usize] == VertexKind::Crossing;
-        if let Some(attr) = self
-            .attr
-            .as_ref()
-            .filter(|_| self.permissive && (multi(remove) || multi(keep)))
-        {
+        // Wedges merge across seams at crossing vertices (permissive seams) and at rim
+        // vertices (which exist only under `Stage::Rims`).
+        let multi = |v: u32| match self.kind[v as usize] {
+            VertexKind::Crossing => self.permissive,
+            VertexKind::Rim => true,
+            _ => false,
+        };
+        if let Some(attr) = self.attr.as_ref().filter(|_| multi(remove) || multi(keep)) {
             for &f in &ef[..count.min(2)] {
                 let s = &self.tris[f as usize];
                 let pair = [

@@ -13,8 +13,8 @@ use crate::validity::{Refusal, Scratch};
 
 impl State<'_> {
     /// Checks `plan` on the current mesh and performs it; counts the refusal otherwise.
-    pub(crate) fn try_collapse(&mut self, plan: &Plan, s: &mut Scratch) -> bool {
-        match self.check(plan, s) {
+    pub(crate) fn try_collapse(&mut self, plan: &mut Plan, s: &mut Scratch) -> bool {
+        match self.check_placed(plan, s) {
             Ok(()) => {
                 self.apply(plan, s);
                 true

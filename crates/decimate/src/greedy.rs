@@ -57,13 +57,17 @@ impl Greedy {
                 let plan = st.evaluate(a, b, &mut buf);
                 st.attr_buf = buf;
                 match plan {
-                    Some(plan) if st.try_collapse(&plan, s) => {
-                        self.requeue(st, plan.remove, plan.keep, s);
-                        if st.collapses.is_multiple_of(PROGRESS_EVERY) {
-                            report(st.live);
+                    Some(mut plan) => {
+                        if st.try_collapse(&mut plan, s) {
+                            self.requeue(st, plan.remove, plan.keep, s);
+                            if st.collapses.is_multiple_of(PROGRESS_EVERY) {
+                                report(st.live);
+                            }
+                        } else {
+                            self.refuse(st, a, b);
                         }
                     }
-                    _ => self.refuse(st, a, b),
+                    None => self.refuse(st, a, b),
                 }
             }
             // Another sweep can only help when validity checks refused something and more

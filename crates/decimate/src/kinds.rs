@@ -27,6 +27,11 @@ pub(crate) enum VertexKind {
     /// another crossing, complex or locked vertex, every wedge merging into a wedge of the
     /// kept vertex, when the attribute quadrics price the distortion low enough.
     Crossing = 5,
+    /// Under [`crate::Stage::Rims`]: one open fan with exactly two boundary edges and several
+    /// wedges (a seam or material border ending on the mesh's border). Moves only along its
+    /// border (as a border vertex) onto another rim, complex or locked vertex, every wedge
+    /// merging into a wedge of the kept vertex as a crossing vertex's do.
+    Rim = 6,
 }
 
 /// `CAN_COLLAPSE[from][to]`: whether a `from` vertex may be merged into a `to` vertex.
@@ -35,30 +40,36 @@ pub(crate) enum VertexKind {
 /// vertices never go.
 /// A crossing vertex (permissive seams only) goes onto crossing, complex or locked vertices, so
 /// that the kept vertex stays a multi-wedge vertex.
-pub(crate) const CAN_COLLAPSE: [[bool; 6]; 6] = {
+/// A rim vertex (under [`crate::Stage::Rims`] only) is a complex vertex that may move: whatever
+/// could land on it as a complex vertex still may, and it goes onto rim, complex or locked
+/// vertices only, so that the kept vertex stays a multi-wedge border vertex.
+pub(crate) const CAN_COLLAPSE: [[bool; 7]; 7] = {
     const T: bool = true;
     const F: bool = false;
     [
-        // to: Manifold Border Seam Complex Locked Crossing
-        [T, T, T, T, T, T], // Manifold
-        [F, T, F, T, T, F], // Border
-        [F, F, T, T, T, F], // Seam
-        [F, F, F, F, F, F], // Complex
-        [F, F, F, F, F, F], // Locked
-        [F, F, F, T, T, T], // Crossing
+        // to: Manifold Border Seam Complex Locked Crossing Rim
+        [T, T, T, T, T, T, T], // Manifold
+        [F, T, F, T, T, F, T], // Border
+        [F, F, T, T, T, F, T], // Seam
+        [F, F, F, F, F, F, F], // Complex
+        [F, F, F, F, F, F, F], // Locked
+        [F, F, F, T, T, T, T], // Crossing
+        [F, F, F, T, T, F, T], // Rim
     ]
 };
 
 /// The kind of edge a moving vertex of each kind must travel along, if any: a border vertex
 /// only along a boundary edge (else it would cut across the hole or pull the outline inwards),
 /// a seam vertex only along a seam edge (else the seam would tear).
-pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 6] = [
+/// A rim vertex, like a border vertex, only along a boundary edge.
+pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 7] = [
     None,
     Some(EdgeKind::Boundary),
     Some(EdgeKind::Seam),
     None,
     None,
     None,
+    Some(EdgeKind::Boundary),
 ];
 
 /// The kinds of edge the rules care about.
@@ -114,5 +125,22 @@ mod tests {
         }
         assert!(CAN_COLLAPSE[c][c] && CAN_COLLAPSE[VertexKind::Manifold.index()][c]);
         assert!(!CAN_COLLAPSE[VertexKind::Border.index()][c]);
+    }
+
+    #[test]
+    fn rim_vertices_land_where_complex_ones_did_and_stay_on_their_border() {
+        let (rim, complex) = (VertexKind::Rim.index(), VertexKind::Complex.index());
+        for (from, row) in CAN_COLLAPSE.iter().enumerate() {
+            assert_eq!(row[rim], row[complex] || from == rim);
+        }
+        for to in [
+            VertexKind::Manifold,
+            VertexKind::Border,
+            VertexKind::Seam,
+            VertexKind::Crossing,
+        ] {
+            assert!(!CAN_COLLAPSE[rim][to.index()]);
+        }
+        assert_eq!(REQUIRED_EDGE[rim], Some(EdgeKind::Boundary));
     }
 }

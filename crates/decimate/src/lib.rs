@@ -155,6 +155,21 @@ pub enum Stage {
     /// where the rest of the mesh is at the target, so that the remaining components are not
     /// collapsed further than the target needs ([`SimplifyReport::pruned`] counts them).
     Prune,
+    /// A collapse whose optimal position would turn a face over, with either end free to go,
+    /// is tried at its kept end, its removed end and its midpoint instead, and takes the one
+    /// of least geometric error that passes every check (meshoptimizer collapses onto an end
+    /// only). Loosens no check: it only looks at more places, and a fallback place must also
+    /// leave no face facing away from the input face it comes from (as under [`Stage::Turn`]).
+    Place,
+    /// Border vertices where a seam or material border meets the border (each has several
+    /// wedges, so the strict and permissive rules pin it) may move along their border onto
+    /// another such vertex (or a complex or locked one), their wedges merging as at a
+    /// permissive seam crossing: the attribute quadrics price it and no UV chart may fold.
+    /// Needs attributes; loosens no geometric check. Without it, a mesh whose borders are
+    /// lined with such vertices (a glTF model with hard-edged shells) keeps every one of
+    /// them, and the interior between those fixed outlines runs out of collapses that turn no
+    /// face over.
+    Rims,
     /// The normal-turn limit ([`SimplifyOptions::max_normal_change_degrees`]) widens to 90°:
     /// only collapses that turn a face over are refused, over from where it is now or from
     /// the input face it comes from (turns below 90° add up).
@@ -169,19 +184,31 @@ pub enum Stage {
 impl Stage {
     /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
     /// bend but stay on their charts), then pruning (pieces below the level's error are
-    /// invisible at that level). Neither loosens a geometric check; [`Stage::ALL`] adds those.
-    pub const AUTO: [Stage; 2] = [Stage::Seams, Stage::Prune];
+    /// invisible at that level), then other placements where the optimal one turns a face
+    /// over, then rims (seams ending on a border give way there too).
+    /// None loosens a geometric check; [`Stage::ALL`] adds those.
+    pub const AUTO: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Place, Stage::Rims];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then the flip
     /// limit, then borders (holes and outlines change last).
-    pub const ALL: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Turn, Stage::Border];
+    pub const ALL: [Stage; 6] = [
+        Stage::Seams,
+        Stage::Prune,
+        Stage::Place,
+        Stage::Rims,
+        Stage::Turn,
+        Stage::Border,
+    ];
 
-    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"turn"`,
+    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"place"`, `"rims"`,
+    /// `"turn"`,
     /// `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
             Stage::Prune => "prune",
+            Stage::Place => "place",
+            Stage::Rims => "rims",
             Stage::Turn => "turn",
             Stage::Border => "border",
         }

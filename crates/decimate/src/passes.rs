@@ -160,7 +160,8 @@ impl Passes {
             self.locked[c.a as usize] = pass;
             self.locked[c.b as usize] = pass;
             // Most collapses remove two triangles, a border collapse one.
-            let border = [c.a, c.b].map(|v| st.kind[v as usize] == VertexKind::Border);
+            let border = [c.a, c.b]
+                .map(|v| matches!(st.kind[v as usize], VertexKind::Border | VertexKind::Rim));
             removing += if border[0] && border[1] { 1 } else { 2 };
             selected.push(i);
         }
@@ -177,10 +178,10 @@ impl Passes {
             }
             let c = self.candidates[i];
             let mut buf = std::mem::take(&mut st.attr_buf);
-            let plan = st.evaluate(c.a, c.b, &mut buf);
+            let mut plan = st.evaluate(c.a, c.b, &mut buf);
             st.attr_buf = buf;
-            let outcome = match &plan {
-                Some(plan) => st.check(plan, s),
+            let outcome = match &mut plan {
+                Some(plan) => st.check_placed(plan, s),
                 None => Err(Refusal::Invalid(crate::Blocker::WedgePairing)),
             };
             match (plan, outcome) {

@@ -91,7 +91,7 @@ impl State<'_> {
                 |(around, parent, classes), v| {
                     let (k, _) = self.classify(v, around, parent, classes);
                     // Complex vertices on a boundary need no lock: they never move anyway.
-                    if o.lock_border && k == VertexKind::Border {
+                    if o.lock_border && matches!(k, VertexKind::Border | VertexKind::Rim) {
                         VertexKind::Locked
                     } else {
                         k
@@ -102,7 +102,10 @@ impl State<'_> {
         for &v in &o.locked_vertices {
             self.kind[v as usize] = VertexKind::Locked;
         }
-        self.has_border = self.kind.contains(&VertexKind::Border);
+        self.has_border = self
+            .kind
+            .iter()
+            .any(|k| matches!(k, VertexKind::Border | VertexKind::Rim));
     }
 
     /// Position `v`'s kind on the current mesh, and whether a complex kind comes from its
@@ -173,6 +176,7 @@ impl State<'_> {
             (0, 1, _) => VertexKind::Manifold,
             (0, _, _) if self.permissive => VertexKind::Crossing,
             (2, 1, _) => VertexKind::Border,
+            (2, _, _) if self.rims => VertexKind::Rim,
             (0, 2, 2) => VertexKind::Seam,
             _ => VertexKind::Complex,
         };

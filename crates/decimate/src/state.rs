@@ -79,6 +79,11 @@ pub(crate) struct State<'m> {
     pub(crate) permissive: bool,
     /// The live triangle count when collapses started crossing seams.
     pub(crate) permissive_from: Option<usize>,
+    /// Whether border vertices with several wedges are rim vertices ([`crate::Stage::Rims`]).
+    pub(crate) rims: bool,
+    /// Whether a plan whose optimal position turns a face over may fall back to an end or the
+    /// midpoint ([`State::check_placed`]).
+    pub(crate) fallback_placement: bool,
     /// Which triangles [`crate::orient`] turned over (empty when none).
     pub(crate) turned: Vec<bool>,
     /// The twin triangles set aside ([`crate::twins`]).
@@ -183,6 +188,8 @@ impl<'m> State<'m> {
             has_border: false,
             permissive: o.seams == crate::Seams::Permissive,
             permissive_from: (o.seams == crate::Seams::Permissive).then_some(live),
+            rims: false,
+            fallback_placement: false,
             free_borders: false,
             keep_input_facing: false,
             relaxed: Vec::new(),
@@ -287,6 +294,22 @@ impl<'m> State<'m> {
         }
     }
 
+    /// From now on border vertices with several wedges may move along their border
+    /// ([`crate::Stage::Rims`]): every vertex is classified again. False, and nothing changed,
+    /// when no vertex is a rim vertex.
+    fn go_rims(&mut self, o: &SimplifyOptions) -> bool {
+        let before = (self.kind.clone(), self.has_border);
+        self.rims = true;
+        self.classify_all(o);
+        if self.kind.contains(&VertexKind::Rim) {
+            true
+        } else {
+            self.rims = false;
+            (self.kind, self.has_border) = before;
+            false
+        }
+    }
+
     /// Every surviving input triangle in input order, with its input winding: its index, its
     /// positions and its wedges (its positions again without attributes). A twin follows its
     /// primary ([`crate::twins`]).
@@ -345,6 +368,12 @@ impl<'m> State<'m> {
                 self.free_borders |= relaxed;
                 relaxed
             }
+            Stage::Place => {
+                let relaxed = !self.fallback_placement;
+                self.fallback_placement = true;
+                relaxed
+            }
+            Stage::Rims => !self.rims && self.attr.is_some() && self.go_rims(o),
             Stage::Prune => false,
         }
     }

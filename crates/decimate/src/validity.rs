@@ -91,8 +91,9 @@ const MAX_LISTED_NEIGHBOURS: usize = 48;
 
 impl State<'_> {
     /// Whether moving `v` of live triangle `f` to `p` keeps the triangle acceptable: no flip
-    /// or sharp turn of its normal ([`Blocker::Flip`]), no sliver ([`Blocker::Quality`]).
-    pub(crate) fn face_ok(&self, f: u32, v: u32, p: DVec3) -> Result<(), Blocker> {
+    /// or sharp turn of its normal ([`Blocker::Flip`]; with `facing`, not facing away from its
+    /// input face either), no sliver ([`Blocker::Quality`]).
+    pub(crate) fn face_ok(&self, f: u32, v: u32, p: DVec3, facing: bool) -> Result<(), Blocker> {
         let t = self.tris[f as usize];
         let old = t.map(|x| self.pos[x as usize]);
         let new = t.map(|x| if x == v { p } else { self.pos[x as usize] });
@@ -102,7 +103,7 @@ impl State<'_> {
         if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
             return Err(Blocker::Flip);
         }
-        if self.keep_input_facing && self.input_normal(f).dot(n_new) < 0.0 {
+        if facing && self.input_normal(f).dot(n_new) < 0.0 {
             return Err(Blocker::Flip);
         }
         // `q_new >= min(q_old, floor)`: the old quality only matters below the floor.
@@ -113,6 +114,53 @@ impl State<'_> {
         } else {
             Err(Blocker::Quality)
         }
+    }
+
+    /// [`State::check`]; when the plan's optimal position turns a face over and either end may
+    /// go ([`At::New`]), and placements may fall back (`fallback_placement`, under
+    /// [`crate::Stage::Place`]), the
+    /// kept end, the removed end and the midpoint are tried instead, and the one with the
+    /// least geometric error that passes every check replaces the plan's (ties: that order).
+    /// A fallback must also leave every face facing the way its input face does: an end sits
+    /// farther from the optimum than the optimum did, and turns below the limit add up.
+    /// On success `s` holds the accepted plan's lists for [`State::apply`].
+    pub(crate) fn check_placed(&self, plan: &mut Plan, s: &mut Scratch) -> Result<(), Refusal> {
+        let first = self.check(plan, s);
+        if !self.fallback_placement
+            || plan.at != At::New
+            || first != Err(Refusal::Invalid(Blocker::Flip))
+        {
+            return first;
+        }
+        let (k, r) = (plan.keep as usize, plan.remove as usize);
+        let (pk, pr) = (self.pos[k], self.pos[r]);
+        let q = self.quadric[k].sum(&self.quadric[r]);
+        let mut best: Option<(f64, Plan)> = None;
+        for (p, at) in [(pk, At::Keep), (pr, At::Remove), (0.5 * (pk + pr), At::New)] {
+            let e = q.eval(p);
+            if best.is_some_and(|b| b.0 <= e) {
+                continue;
+            }
+            let alt = Plan {
+                p,
+                at,
+                error_sq: if q.weight() > 0.0 {
+                    e / q.weight()
+                } else {
+                    0.0
+                },
+                ..*plan
+            };
+            if self.check_facing(&alt, s, true).is_ok() {
+                best = Some((e, alt));
+            }
+        }
+        let Some((_, alt)) = best else {
+            return first;
+        };
+        *plan = alt;
+        // The lists of the plan accepted.
+        self.check_facing(plan, s, true)
     }
 
     /// Whether `r`, `k` and `c` bound a hole of three edges that collapsing `r → k` closes
@@ -136,6 +184,12 @@ impl State<'_> {
     /// Checks `plan` against the current mesh (see the module doc); `s` keeps the two ends'
     /// triangle lists for [`State::apply`].
     pub(crate) fn check(&self, plan: &Plan, s: &mut Scratch) -> Result<(), Refusal> {
+        self.check_facing(plan, s, self.keep_input_facing)
+    }
+
+    /// [`State::check`], with `facing` for whether no face may end up facing away from its
+    /// input face.
+    fn check_facing(&self, plan: &Plan, s: &mut Scratch, facing: bool) -> Result<(), Refusal> {
         let (r, k) = (plan.remove, plan.keep);
         s.faces_r.clear();
         s.faces_r.extend_from_slice(self.faces(r));
@@ -228,7 +282,8 @@ impl State<'_> {
             {
                 return Err(Refusal::Invalid(Blocker::LinkCondition));
             }
-            self.face_ok(f, r, plan.p).map_err(Refusal::Invalid)?;
+            self.face_ok(f, r, plan.p, facing)
+                .map_err(Refusal::Invalid)?;
             // Every wedge of the removed vertex must have a partner across the edge.
             if self.attr.is_some() {
                 let w = self.corners[f as usize][sr];
@@ -240,7 +295,8 @@ impl State<'_> {
         if plan.at != At::Keep {
             for &f in &s.faces_k {
                 if !self.tris[f as usize].contains(&r) {
-                    self.face_ok(f, k, plan.p).map_err(Refusal::Invalid)?;
+                    self.face_ok(f, k, plan.p, facing)
+                        .map_err(Refusal::Invalid)?;
                 }
             }
         }
@@ -325,7 +381,7 @@ impl State<'_> {
         let why = |v: u32| -> Blocker {
             match self.kind[v as usize] {
                 VertexKind::Seam | VertexKind::Crossing => Blocker::Seam,
-                VertexKind::Border => Blocker::Border,
+                VertexKind::Border | VertexKind::Rim => Blocker::Border,
                 VertexKind::Locked => Blocker::Locked,
                 VertexKind::Manifold => Blocker::WedgePairing,
                 VertexKind::Complex => {

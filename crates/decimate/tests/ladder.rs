@@ -335,3 +335,128 @@ fn double_sided_specks_are_pruned_with_their_back_sides() {
         assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
     });
 }
+
+/// A gently bumpy `n`×`n` sheet cut into `strips` UV charts by columns (chart `c` has u in
+/// `[c, c + 1]`): every seam runs from the bottom border to the top one, and its two ends
+/// are border vertices with two wedges, which the strict and the permissive rules pin.
+fn sheet_with_strip_charts(n: usize, strips: usize) -> Mesh {
+    let mut b = curvlod_mesh::MeshBuilder::new();
+    let mut uvs = Vec::new();
+    let per = n / strips;
+    for c in 0..strips {
+        let base = b.vertex_count() as u32;
+        for j in 0..=n {
+            for i in c * per..=(c + 1) * per {
+                let (x, y) = (i as f32 / n as f32, j as f32 / n as f32);
+                let z = 0.05 * (3.0 * x).sin() * (2.0 * y).cos();
+                b.add_vertex(Vec3::new(x, y, z));
+                let s = (i - c * per) as f32 / per as f32;
+                uvs.push(curvlod_mesh::Vec2::new(
+                    c as f32 + 0.05 + 0.9 * s,
+                    0.05 + 0.9 * y,
+                ));
+            }
+        }
+        let id = |i: usize, j: usize| base + (j * (per + 1) + i) as u32;
+        for j in 0..n {
+            for i in 0..per {
+                b.add_triangle([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                b.add_triangle([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+    }
+    b.add_uv_set(uvs);
+    b.build().unwrap()
+}
+
+/// Whether every triangle keeps a counter-clockwise UV triangle (no chart folded).
+fn uv_unfolded(m: &Mesh) -> bool {
+    let uv = &m.attributes().uvs[0];
+    m.corners().iter().all(|c| {
+        let [a, b, d] = c.map(|w| uv[w as usize]);
+        (b - a).perp_dot(d - a) >= 0.0
+    })
+}
+
+#[test]
+fn seam_ends_on_a_border_move_along_it_under_rims_and_nothing_folds() {
+    each_engine(|engine| {
+        let m = sheet_with_strip_charts(24, 8);
+        assert!(uv_unfolded(&m));
+        let o = options(engine, Target::Triangles(4)).with_seams(Seams::Auto);
+        // Permissive seams alone keep every seam end: the border is a polygon of at least
+        // the 14 seam ends, twelve triangles or more.
+        let before = run(&m, &o.clone().with_ladder(vec![Stage::Seams]));
+        assert!(before.report.triangles >= 12, "{:?}", before.report);
+        let out = run(&m, &o.clone().with_ladder(vec![Stage::Seams, Stage::Rims]));
+        let r = &out.report;
+        assert!(
+            r.triangles < before.report.triangles,
+            "{r:?} against {:?}",
+            before.report
+        );
+        let rims = r.relaxed.iter().find(|x| x.stage == Stage::Rims).unwrap();
+        assert_eq!(rims.from_triangles, before.report.triangles);
+        assert_eq!(
+            out.record.replay(&m, before.report.triangles).unwrap(),
+            before.mesh
+        );
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+        assert!(uv_unfolded(&out.mesh), "a UV chart folded");
+        assert!(is_manifold(&out.mesh));
+        let topo = out.mesh.topology_report();
+        assert_eq!((topo.components, topo.boundary_loops), (1, 1), "{topo:?}");
+        assert!((0..out.mesh.triangle_count()).all(|t| out.mesh.face_cross(t).z > 0.0));
+        // The same at any thread count.
+        let auto = o.clone().with_ladder(Stage::AUTO.to_vec());
+        let runs: Vec<_> = [1, 4]
+            .into_iter()
+            .map(|threads| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap()
+                    .install(|| run(&m, &auto))
+            })
+            .collect();
+        assert_eq!(runs[0], runs[1], "{engine:?}");
+        // Without attributes there is no rim vertex: nothing to relax.
+        let plain = o
+            .clone()
+            .with_attributes(false)
+            .with_ladder(vec![Stage::Rims]);
+        assert!(run(&m, &plain).report.relaxed.is_empty());
+    });
+}
+
+#[test]
+fn where_the_optimal_position_flips_an_end_or_the_midpoint_takes_the_thin_torus_further() {
+    // The flip-bound thin tube of the `turn` test: at its last triangles the optimal
+    // position of many collapses turns a face over where an end of the edge would not.
+    let m = shapes::torus(1.0, 0.01, 48, 8);
+    each_engine(|engine| {
+        let o = options(engine, Target::Triangles(24));
+        let strict = run(&m, &o);
+        assert!(strict.report.triangles > 24, "{:?}", strict.report);
+        let out = run(&m, &o.clone().with_ladder(vec![Stage::Place]));
+        let r = &out.report;
+        // The greedy order gets further (100 → 72 triangles when this was written); the
+        // passes engine's order leaves it where strict stopped.
+        if engine == Engine::Greedy {
+            assert!(r.triangles < strict.report.triangles, "{r:?}");
+        } else {
+            assert!(r.triangles <= strict.report.triangles, "{r:?}");
+        }
+        assert_eq!(r.relaxed[0].stage, Stage::Place);
+        assert_eq!(r.relaxed[0].from_triangles, strict.report.triangles);
+        assert_eq!(turned_over(&m, &out), 0, "a face turned over");
+        assert!(is_manifold(&out.mesh));
+        let topo = out.mesh.topology_report();
+        assert!(topo.watertight && topo.genus == Some(1), "{topo:?}");
+        assert_eq!(
+            out.record.replay(&m, strict.report.triangles).unwrap(),
+            strict.mesh
+        );
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+    });
+}

@@ -66,6 +66,10 @@ pub enum StageArg {
     Seams,
     /// Small disconnected pieces are removed whole when the level's error allows.
     Prune,
+    /// Where the optimal position turns a face over, the edge's ends and midpoint are tried.
+    Place,
+    /// Border vertices on a seam may move along their border, their wedges merging.
+    Rims,
     /// Only collapses that turn a face over are refused (not those turning it by 60°).
     Turn,
     /// Border vertices may leave their border; holes of three edges may close.
@@ -77,6 +81,8 @@ impl From<StageArg> for curvlod_decimate::Stage {
         match s {
             StageArg::Seams => curvlod_decimate::Stage::Seams,
             StageArg::Prune => curvlod_decimate::Stage::Prune,
+            StageArg::Place => curvlod_decimate::Stage::Place,
+            StageArg::Rims => curvlod_decimate::Stage::Rims,
             StageArg::Turn => curvlod_decimate::Stage::Turn,
             StageArg::Border => curvlod_decimate::Stage::Border,
         }
