@@ -118,9 +118,9 @@ impl State<'_> {
 
     /// [`State::check`]; when the plan's optimal position turns a face over and either end may
     /// go ([`At::New`]), and placements may fall back (`fallback_placement`, under
-    /// [`crate::Stage::Place`]), the
-    /// kept end, the removed end and the midpoint are tried instead, and the one with the
-    /// least geometric error that passes every check replaces the plan's (ties: that order).
+    /// [`crate::Stage::Place`]), the kept end, the removed end and the midpoint are tried
+    /// instead, and the one with the least geometric error that passes every check replaces
+    /// the plan's (ties: that order).
     /// A fallback must also leave every face facing the way its input face does: an end sits
     /// farther from the optimum than the optimum did, and turns below the limit add up.
     /// On success `s` holds the accepted plan's lists for [`State::apply`].
