@@ -29,8 +29,9 @@ pub struct LodJob {
     /// without it was made before there was a choice, with strict seams.
     #[serde(with = "seams_serde", default)]
     pub seams: Seams,
-    /// The escalation ladder, stages written `"seams"`, `"prune"`, `"turn"`, `"border"`, tried
-    /// in order for the levels the rules so far cannot reach. Empty (the default, and what a
+    /// The escalation ladder, stages written by name (`"seams"`, `"prune"`, `"place"`, …,
+    /// `curvlod_decimate::Stage::name`), tried in order for the levels the rules so far cannot
+    /// reach. Empty (the default, and what a
     /// record made before it existed holds): `Stage::AUTO` under `auto` seams, none otherwise.
     #[serde(with = "ladder_serde", default)]
     pub ladder: Vec<Stage>,
@@ -245,8 +246,13 @@ mod ladder_serde {
                     .into_iter()
                     .find(|stage| stage.name() == name)
                     .ok_or_else(|| {
+                        let known: Vec<String> = Stage::ALL
+                            .iter()
+                            .map(|s| format!("{:?}", s.name()))
+                            .collect();
                         serde::de::Error::custom(format!(
-                            "unknown ladder stage {name:?}: expected \"seams\", \"prune\", \"turn\" or \"border\""
+                            "unknown ladder stage {name:?}: expected one of {}",
+                            known.join(", ")
                         ))
                     })
             })
