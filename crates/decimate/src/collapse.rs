@@ -38,6 +38,8 @@ impl State<'_> {
     /// Performs `plan`, which [`State::check`] accepted with the same `s`.
     pub(crate) fn apply(&mut self, plan: &Plan, s: &mut Scratch) {
         let (r, k) = (plan.remove, plan.keep);
+        let closing =
+            (self.free_borders || self.hole_bound_sq.is_some()) && self.closes_a_hole(r, k);
         self.retire_edge_triangles(r, k, s);
         self.repoint_triangles(plan, s);
         // The kept vertex's list: its own survivors, then the removed vertex's. The triangles
@@ -74,15 +76,28 @@ impl State<'_> {
             plan.error_sq.sqrt() as f32,
         );
         self.collapses += 1;
-        if self.free_borders {
-            self.reclassify_around(k);
+        if closing {
+            self.closed_holes += 1;
+        }
+        if self.free_borders || closing {
+            self.reclassify_around(k, closing && self.hole_bound_sq.is_some());
         }
     }
 
-    /// Under [`crate::Stage::Border`] a collapse can move the border onto an interior vertex
-    /// or close a hole: the kept vertex and its neighbours of border or manifold kind are
-    /// classified again.
-    fn reclassify_around(&mut self, k: u32) {
+    /// Whether collapsing `r → k` closes a hole of three edges ([`State::closes_hole`]).
+    fn closes_a_hole(&self, r: u32, k: u32) -> bool {
+        self.edge_faces(r, k).0 == 1
+            && self.faces(r).iter().any(|&f| {
+                let t = self.tris[f as usize];
+                !t.contains(&k) && t.iter().any(|&c| c != r && self.closes_hole(r, k, c))
+            })
+    }
+
+    /// Under [`crate::Stage::Border`] a collapse can move the border onto an interior vertex,
+    /// and under it or [`crate::Stage::Holes`] close a hole: the kept vertex and its neighbours
+    /// of border or manifold kind (and, after closing a hole, of complex kind: where holes met)
+    /// are classified again.
+    fn reclassify_around(&mut self, k: u32, complex_too: bool) {
         let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
         let mut near: Vec<u32> = self
             .faces(k)
@@ -92,10 +107,10 @@ impl State<'_> {
         near.sort_unstable();
         near.dedup();
         for v in near {
-            if matches!(
-                self.kind[v as usize],
-                VertexKind::Border | VertexKind::Manifold
-            ) {
+            let kind = self.kind[v as usize];
+            if matches!(kind, VertexKind::Border | VertexKind::Manifold)
+                || (complex_too && kind == VertexKind::Complex)
+            {
                 self.kind[v as usize] = self.classify(v, &mut around, &mut parent, &mut classes).0;
             }
         }

@@ -45,6 +45,28 @@ fn collapse(st: &mut State, s: &mut Scratch, engine: Engine, report: &mut dyn Fn
     }
 }
 
+/// While [`Stage::Holes`] closes holes and the run is short of its target: the collapses it
+/// allowed raised the level's error, so holes up to the new error may close too.
+fn close_holes_below_error(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) {
+    while !st.reached() {
+        let bound = st.prune_bound();
+        if st.hole_bound_sq.is_some_and(|b| b >= bound) {
+            break;
+        }
+        st.hole_bound_sq = Some(bound);
+        let closed = st.closed_holes;
+        collapse(st, s, engine, report);
+        if st.closed_holes == closed {
+            break;
+        }
+    }
+}
+
 /// A run down to `target` under the strict rules, then each stage of `stages` in turn while
 /// the target is not reached. A stage applies from the triangle count where the rules before
 /// it ran out, so every level above is exactly what those rules make.
@@ -87,13 +109,21 @@ fn descend<'m>(
             }
             continue;
         }
-        let from = st.live;
+        let (from, collapses, closed) = (st.live, st.collapses, st.closed_holes);
         if st.relax(stage, options) {
             st.relaxed.push(Relaxation {
                 stage,
                 from_triangles: from,
             });
             collapse(&mut st, &mut s, options.engine, report);
+            // No hole was small enough to close: the level did not need the stage.
+            if stage == Stage::Holes && st.closed_holes == closed && st.collapses == collapses {
+                st.relaxed.pop();
+                continue;
+            }
+            if stage == Stage::Holes {
+                close_holes_below_error(&mut st, &mut s, options.engine, report);
+            }
             // Later stages raise the level's error: pieces below it may go now.
             if let Some(bound) = pruning.filter(|_| !st.reached()) {
                 st.prune(bound.max(st.prune_bound()));

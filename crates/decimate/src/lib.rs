@@ -155,6 +155,14 @@ pub enum Stage {
     /// where the rest of the mesh is at the target, so that the remaining components are not
     /// collapsed further than the target needs ([`SimplifyReport::pruned`] counts them).
     Prune,
+    /// A hole whose border has shrunk to three edges closes, by collapsing one of them (the
+    /// other two become one interior edge), when the hole is below the level's error: half
+    /// its bounding-box diagonal is at most [`SimplifyOptions::max_error`], or without a bound
+    /// at most the largest collapse error of the run when the stage begins, as for
+    /// [`Stage::Prune`]. Nothing else of the border rules changes: border vertices still
+    /// move only along their border, so an outline or a hole larger than the level's error
+    /// stays ([`SimplifyReport::closed_holes`] counts the holes closed).
+    Holes,
     /// The normal-turn limit ([`SimplifyOptions::max_normal_change_degrees`]) widens to 90°:
     /// only collapses that turn a face over are refused, over from where it is now or from
     /// the input face it comes from (turns below 90° add up).
@@ -168,20 +176,28 @@ pub enum Stage {
 
 impl Stage {
     /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
-    /// bend but stay on their charts), then pruning (pieces below the level's error are
-    /// invisible at that level). Neither loosens a geometric check; [`Stage::ALL`] adds those.
-    pub const AUTO: [Stage; 2] = [Stage::Seams, Stage::Prune];
+    /// bend but stay on their charts), then pruning and closing holes (pieces and holes below
+    /// the level's error are invisible at that level). None loosens a geometric check;
+    /// [`Stage::ALL`] adds those.
+    pub const AUTO: [Stage; 3] = [Stage::Seams, Stage::Prune, Stage::Holes];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then the flip
     /// limit, then borders (holes and outlines change last).
-    pub const ALL: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Turn, Stage::Border];
+    pub const ALL: [Stage; 5] = [
+        Stage::Seams,
+        Stage::Prune,
+        Stage::Holes,
+        Stage::Turn,
+        Stage::Border,
+    ];
 
-    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"turn"`,
-    /// `"border"`.
+    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
+    /// `"turn"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
             Stage::Prune => "prune",
+            Stage::Holes => "holes",
             Stage::Turn => "turn",
             Stage::Border => "border",
         }
@@ -635,6 +651,8 @@ pub struct SimplifyReport {
     pub relaxed: Vec<Relaxation>,
     /// The components [`Stage::Prune`] removed.
     pub pruned: Pruned,
+    /// Holes of three edges closed ([`Stage::Holes`], [`Stage::Border`]).
+    pub closed_holes: usize,
 }
 
 /// The output of [`simplify`].

@@ -94,6 +94,11 @@ pub(crate) struct State<'m> {
     pub(crate) relaxed: Vec<crate::Relaxation>,
     /// The components pruned so far.
     pub(crate) pruned: crate::Pruned,
+    /// Under [`crate::Stage::Holes`]: the largest hole that may close (half its bounding-box
+    /// diagonal, squared, in diagonals²); `None` before the stage.
+    pub(crate) hole_bound_sq: Option<f64>,
+    /// The holes closed so far.
+    pub(crate) closed_holes: usize,
 }
 
 /// A disconnected component of the live mesh (see [`State::pieces`]).
@@ -187,6 +192,8 @@ impl<'m> State<'m> {
             keep_input_facing: false,
             relaxed: Vec::new(),
             pruned: crate::Pruned::default(),
+            hole_bound_sq: None,
+            closed_holes: 0,
             pos,
             turned,
             live_twins: twins.twins.len(),
@@ -338,6 +345,18 @@ impl<'m> State<'m> {
                 self.cos_max_turn = self.cos_max_turn.min(0.0);
                 // Turns of up to 90° add up: no face may end up facing away from its input.
                 self.keep_input_facing |= relaxed;
+                relaxed
+            }
+            Stage::Holes => {
+                // Only a vertex on a border (or where borders meet) can be on a hole.
+                let relaxed = self.hole_bound_sq.is_none()
+                    && self
+                        .kind
+                        .iter()
+                        .any(|k| matches!(k, VertexKind::Border | VertexKind::Complex));
+                if relaxed {
+                    self.hole_bound_sq = Some(self.prune_bound());
+                }
                 relaxed
             }
             Stage::Border => {
@@ -502,6 +521,7 @@ impl<'m> State<'m> {
                 permissive_from: self.permissive_from,
                 relaxed: self.relaxed,
                 pruned: self.pruned,
+                closed_holes: self.closed_holes,
                 blocked,
                 reoriented: self.turned.iter().filter(|&&t| t).count(),
                 double_sided: self.twins.double_sided,

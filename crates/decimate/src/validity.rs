@@ -116,14 +116,70 @@ impl State<'_> {
     }
 
     /// Whether `r`, `k` and `c` bound a hole of three edges that collapsing `r → k` closes
-    /// (only under [`crate::Stage::Border`]): then `c` is a shared neighbour that does not pinch
-    /// the surface, the hole's two edges at `c` become one interior edge.
-    fn closes_hole(&self, r: u32, k: u32, c: u32) -> bool {
-        self.free_borders
-            && self.kind[c as usize] == VertexKind::Border
-            && self.edge_faces(r, k).0 == 1
-            && self.edge_faces(r, c).0 == 1
-            && self.edge_faces(k, c).0 == 1
+    /// (only under [`crate::Stage::Border`] or [`crate::Stage::Holes`]): then `c` is a shared
+    /// neighbour that does not pinch the surface, the hole's two edges at `c` become one
+    /// interior edge.
+    pub(crate) fn closes_hole(&self, r: u32, k: u32, c: u32) -> bool {
+        let three_edges = || {
+            self.edge_faces(r, k).0 == 1
+                && self.edge_faces(r, c).0 == 1
+                && self.edge_faces(k, c).0 == 1
+        };
+        if self.free_borders && self.kind[c as usize] == VertexKind::Border && three_edges() {
+            return true;
+        }
+        self.hole_bound_sq.is_some_and(|bound| {
+            three_edges() && self.hole_size_sq([r, k, c]) <= bound && self.seals(r, k, c)
+        })
+    }
+
+    /// Half the bounding-box diagonal of the positions `v`, squared (as [`State::pieces`]
+    /// measures a component).
+    fn hole_size_sq(&self, v: [u32; 3]) -> f64 {
+        let p = v.map(|x| self.pos[x as usize]);
+        let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+        0.25 * (hi - lo).length_squared()
+    }
+
+    /// Whether collapsing `r → k` over the three-edge hole `r, k, c` seals it into a surface
+    /// that is no less manifold than before: the hole's edges at `c` (one triangle each) become
+    /// one edge whose two triangles run along it in opposite directions and have different
+    /// third vertices (else they would coincide), and at `c` either the fan that ends at both
+    /// edges is all of `c`'s fan (it closes) or two fans join (`c` had several).
+    fn seals(&self, r: u32, k: u32, c: u32) -> bool {
+        let (_, [fr, _]) = self.edge_faces(r, c);
+        let (_, [fk, _]) = self.edge_faces(k, c);
+        let (tr, tk) = (self.tris[fr as usize], self.tris[fk as usize]);
+        let third = |t: [u32; 3], a: u32| t[3 - slot(&t, a) - slot(&t, c)];
+        if third(tr, r) == third(tk, k) {
+            return false;
+        }
+        // `c → a` in triangle `t`: the corner after `c` is `a`.
+        let runs = |t: [u32; 3], a: u32| t[(slot(&t, c) + 1) % 3] == a;
+        if runs(tr, r) == runs(tk, k) {
+            return false;
+        }
+        // Walk `c`'s fan from the edge to `r` until the next boundary edge.
+        let (mut f, mut x) = (fr, r);
+        let mut walked = 1;
+        loop {
+            let y = third(self.tris[f as usize], x);
+            let (count, ef) = self.edge_faces(c, y);
+            match count {
+                1 => {
+                    return y != k || walked == self.faces(c).len();
+                }
+                2 => {
+                    f = if ef[0] == f { ef[1] } else { ef[0] };
+                    x = y;
+                    walked += 1;
+                    if walked > self.faces(c).len() {
+                        return false;
+                    }
+                }
+                _ => return false,
+            }
+        }
     }
 
     /// The cross product of input triangle `f` (the live triangle `f` descends from it).

@@ -335,3 +335,103 @@ fn double_sided_specks_are_pruned_with_their_back_sides() {
         assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
     });
 }
+
+/// An icosphere (4 subdivisions, 5 120 triangles) with `holes` of its triangles removed, no two
+/// of them sharing a vertex: `holes` three-edge holes, the surface still a manifold.
+fn sphere_with_triangle_holes(holes: usize) -> Mesh {
+    let s = shapes::icosphere(1.0, 4);
+    let stride = s.triangle_count() / holes;
+    let mut used = vec![false; s.vertex_count()];
+    let mut removed = vec![false; s.triangle_count()];
+    let mut count = 0;
+    for start in (0..s.triangle_count()).step_by(stride).take(holes) {
+        if let Some(t) = (start..start + stride).find(|&t| {
+            t < s.triangle_count() && s.triangles()[t].iter().all(|&v| !used[v as usize])
+        }) {
+            for &v in &s.triangles()[t] {
+                used[v as usize] = true;
+            }
+            removed[t] = true;
+            count += 1;
+        }
+    }
+    assert_eq!(count, holes);
+    let keep: Vec<[u32; 3]> = s
+        .triangles()
+        .iter()
+        .zip(&removed)
+        .filter(|(_, &r)| !r)
+        .map(|(&t, _)| t)
+        .collect();
+    Mesh::from_triangles(s.positions().to_vec(), keep).unwrap()
+}
+
+#[test]
+fn auto_closes_holes_below_the_levels_error_and_reaches_the_target() {
+    each_engine(|engine| {
+        // 60 holes of one triangle (about 0.02 of the diagonal across): three-edge loops
+        // from the start, which border collapses cannot shrink. With every vertex on a hole
+        // the surface has at least 5·60 − 4 triangles.
+        let m = sphere_with_triangle_holes(60);
+        let before = m.topology_report();
+        assert_eq!(before.boundary_loops, 60);
+        assert!(is_manifold(&m));
+        let o = options(engine, Target::Ratio(0.02)).with_seams(Seams::Auto);
+        let target = curvlod_decimate::target_triangles(Target::Ratio(0.02), m.triangle_count());
+        let without = run(&m, &o.clone().with_ladder(vec![Stage::Seams, Stage::Prune]));
+        assert!(
+            without.report.triangles > 2 * target,
+            "{engine:?}: {:?}",
+            without.report
+        );
+        assert!(without.report.blocked.get(Blocker::Border) > 0);
+        let out = run(&m, &o);
+        let r = &out.report;
+        assert!(r.triangles <= target + 1, "{engine:?}: {r:?}");
+        assert!(r.closed_holes > 0, "{r:?}");
+        let holes = r.relaxed.iter().find(|x| x.stage == Stage::Holes).unwrap();
+        assert_eq!(holes.from_triangles, without.report.triangles);
+        // No hole larger than the level's error closed: every one closed is about 0.02
+        // across, the level's error is larger.
+        assert!(r.max_error > 0.02, "{r:?}");
+        let topo = out.mesh.topology_report();
+        assert!(is_manifold(&out.mesh), "{engine:?}: {topo:?}");
+        assert_eq!(topo.components, 1);
+        assert!(topo.boundary_loops + r.closed_holes <= 60, "{topo:?} {r:?}");
+        // Closing holes turns no face over: any face facing away from its input face was so
+        // where the stage began (the strict rules' 60° turns add up on this shape).
+        assert!(
+            turned_over(&m, &out) <= turned_over(&m, &without),
+            "{engine:?}"
+        );
+        // The record replays to the output, and to the level where the stage began.
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+        assert_eq!(
+            out.record.replay(&m, holes.from_triangles).unwrap(),
+            without.mesh
+        );
+        // The same at any thread count.
+        let single = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| run(&m, &o));
+        assert_eq!(single, out, "{engine:?}");
+    });
+}
+
+#[test]
+fn holes_larger_than_the_error_bound_stay_open() {
+    each_engine(|engine| {
+        let m = sphere_with_triangle_holes(60);
+        // A bound below the holes' size (about 0.01 of the diagonal, half across).
+        let o = options(engine, Target::Ratio(0.02))
+            .with_seams(Seams::Auto)
+            .with_max_error(Some(0.004));
+        let out = run(&m, &o);
+        let r = &out.report;
+        assert_eq!(r.closed_holes, 0, "{r:?}");
+        assert!(r.relaxed.iter().all(|x| x.stage != Stage::Holes), "{r:?}");
+        assert_eq!(out.mesh.topology_report().boundary_loops, 60);
+    });
+}
