@@ -66,6 +66,8 @@ pub enum StageArg {
     Seams,
     /// Small disconnected pieces are removed whole when the level's error allows.
     Prune,
+    /// Holes of three edges close when they are below the level's error.
+    Holes,
     /// Only collapses that turn a face over are refused (not those turning it by 60°).
     Turn,
     /// Border vertices may leave their border; holes of three edges may close.
@@ -77,6 +79,7 @@ impl From<StageArg> for curvlod_decimate::Stage {
         match s {
             StageArg::Seams => curvlod_decimate::Stage::Seams,
             StageArg::Prune => curvlod_decimate::Stage::Prune,
+            StageArg::Holes => curvlod_decimate::Stage::Holes,
             StageArg::Turn => curvlod_decimate::Stage::Turn,
             StageArg::Border => curvlod_decimate::Stage::Border,
         }

@@ -64,8 +64,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
     pub seams: super::SeamsArg,
     /// The escalation ladder, stages separated by commas, tried in order when the run stops
-    /// short of its target (default: none, or `seams,prune` under `--seams auto`;
-    /// `seams,prune,turn,border` is every stage).
+    /// short of its target (default: none, or `seams,prune,holes` under `--seams auto`;
+    /// `seams,prune,holes,turn,border` is every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,
     /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
@@ -110,6 +110,8 @@ struct Report {
     relaxed: Vec<curvlod_lod::RelaxedStage>,
     /// Components removed whole (`prune` stage).
     pruned: curvlod_lod::PrunedSummary,
+    /// Holes of three edges closed (`holes` stage, or `border`).
+    closed_holes: usize,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -247,6 +249,7 @@ fn report(
         duplicates: r.duplicates,
         relaxed: curvlod_lod::RelaxedStage::of(r),
         pruned: curvlod_lod::PrunedSummary::of(r),
+        closed_holes: r.closed_holes,
         curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,
