@@ -170,6 +170,14 @@ pub enum Stage {
     /// them, and the interior between those fixed outlines runs out of collapses that turn no
     /// face over.
     Rims,
+    /// A hole whose border has shrunk to three edges closes, by collapsing one of them (the
+    /// other two become one interior edge), when the hole is below the level's error: half
+    /// its bounding-box diagonal is at most [`SimplifyOptions::max_error`], or without a bound
+    /// at most the largest collapse error of the run when the stage begins, as for
+    /// [`Stage::Prune`]. Nothing else of the border rules changes: border vertices still
+    /// move only along their border, so an outline or a hole larger than the level's error
+    /// stays ([`SimplifyReport::closed_holes`] counts the holes closed).
+    Holes,
     /// The normal-turn limit ([`SimplifyOptions::max_normal_change_degrees`]) widens to 90°:
     /// only collapses that turn a face over are refused, over from where it is now or from
     /// the input face it comes from (turns below 90° add up).
@@ -183,30 +191,37 @@ pub enum Stage {
 
 impl Stage {
     /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
-    /// bend but stay on their charts), then pruning (pieces below the level's error are
-    /// invisible at that level), then other placements where the optimal one turns a face
-    /// over, then rims (seams ending on a border give way there too).
-    /// None loosens a geometric check; [`Stage::ALL`] adds those.
-    pub const AUTO: [Stage; 4] = [Stage::Seams, Stage::Prune, Stage::Place, Stage::Rims];
+    /// bend but stay on their charts), then pruning and closing holes (pieces and holes below
+    /// the level's error are invisible at that level), then other placements where the optimal
+    /// one turns a face over, then rims (seams ending on a border give way there too). None
+    /// loosens a geometric check; [`Stage::ALL`] adds those.
+    pub const AUTO: [Stage; 5] = [
+        Stage::Seams,
+        Stage::Prune,
+        Stage::Holes,
+        Stage::Place,
+        Stage::Rims,
+    ];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then the flip
     /// limit, then borders (holes and outlines change last).
-    pub const ALL: [Stage; 6] = [
+    pub const ALL: [Stage; 7] = [
         Stage::Seams,
         Stage::Prune,
+        Stage::Holes,
         Stage::Place,
         Stage::Rims,
         Stage::Turn,
         Stage::Border,
     ];
 
-    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"place"`, `"rims"`,
-    /// `"turn"`,
-    /// `"border"`.
+    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
+    /// `"place"`, `"rims"`, `"turn"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
             Stage::Prune => "prune",
+            Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
             Stage::Turn => "turn",
@@ -662,6 +677,8 @@ pub struct SimplifyReport {
     pub relaxed: Vec<Relaxation>,
     /// The components [`Stage::Prune`] removed.
     pub pruned: Pruned,
+    /// Holes of three edges closed ([`Stage::Holes`], [`Stage::Border`]).
+    pub closed_holes: usize,
 }
 
 /// The output of [`simplify`].

@@ -66,6 +66,8 @@ pub enum StageArg {
     Seams,
     /// Small disconnected pieces are removed whole when the level's error allows.
     Prune,
+    /// Holes of three edges close when they are below the level's error.
+    Holes,
     /// Where the optimal position turns a face over, the edge's ends and midpoint are tried.
     Place,
     /// Border vertices on a seam may move along their border, their wedges merging.
@@ -81,6 +83,7 @@ impl From<StageArg> for curvlod_decimate::Stage {
         match s {
             StageArg::Seams => curvlod_decimate::Stage::Seams,
             StageArg::Prune => curvlod_decimate::Stage::Prune,
+            StageArg::Holes => curvlod_decimate::Stage::Holes,
             StageArg::Place => curvlod_decimate::Stage::Place,
             StageArg::Rims => curvlod_decimate::Stage::Rims,
             StageArg::Turn => curvlod_decimate::Stage::Turn,
