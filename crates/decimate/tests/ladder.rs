@@ -426,6 +426,40 @@ fn seam_ends_on_a_border_move_along_it_under_rims_and_nothing_folds() {
             .with_attributes(false)
             .with_ladder(vec![Stage::Rims]);
         assert!(run(&m, &plain).report.relaxed.is_empty());
+    });
+}
+
+#[test]
+fn where_the_optimal_position_flips_an_end_or_the_midpoint_takes_the_thin_torus_further() {
+    // The flip-bound thin tube of the `turn` test: at its last triangles the optimal
+    // position of many collapses turns a face over where an end of the edge would not.
+    let m = shapes::torus(1.0, 0.01, 48, 8);
+    each_engine(|engine| {
+        let o = options(engine, Target::Triangles(24));
+        let strict = run(&m, &o);
+        assert!(strict.report.triangles > 24, "{:?}", strict.report);
+        let out = run(&m, &o.clone().with_ladder(vec![Stage::Place]));
+        let r = &out.report;
+        // The greedy order gets further (100 → 72 triangles when this was written); the
+        // passes engine's order leaves it where strict stopped.
+        if engine == Engine::Greedy {
+            assert!(r.triangles < strict.report.triangles, "{r:?}");
+        } else {
+            assert!(r.triangles <= strict.report.triangles, "{r:?}");
+        }
+        assert_eq!(r.relaxed[0].stage, Stage::Place);
+        assert_eq!(r.relaxed[0].from_triangles, strict.report.triangles);
+        assert_eq!(turned_over(&m, &out), 0, "a face turned over");
+        assert!(is_manifold(&out.mesh));
+        let topo = out.mesh.topology_report();
+        assert!(topo.watertight && topo.genus == Some(1), "{topo:?}");
+        assert_eq!(
+            out.record.replay(&m, strict.report.triangles).unwrap(),
+            strict.mesh
+        );
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+    });
+}
 
 /// An icosphere (4 subdivisions, 5 120 triangles) with `holes` of its triangles removed, no two
 /// of them sharing a vertex: `holes` three-edge holes, the surface still a manifold.
@@ -512,35 +546,6 @@ fn auto_closes_holes_below_the_levels_error_and_reaches_the_target() {
 }
 
 #[test]
-fn where_the_optimal_position_flips_an_end_or_the_midpoint_takes_the_thin_torus_further() {
-    // The flip-bound thin tube of the `turn` test: at its last triangles the optimal
-    // position of many collapses turns a face over where an end of the edge would not.
-    let m = shapes::torus(1.0, 0.01, 48, 8);
-    each_engine(|engine| {
-        let o = options(engine, Target::Triangles(24));
-        let strict = run(&m, &o);
-        assert!(strict.report.triangles > 24, "{:?}", strict.report);
-        let out = run(&m, &o.clone().with_ladder(vec![Stage::Place]));
-        let r = &out.report;
-        // The greedy order gets further (100 → 72 triangles when this was written); the
-        // passes engine's order leaves it where strict stopped.
-        if engine == Engine::Greedy {
-            assert!(r.triangles < strict.report.triangles, "{r:?}");
-        } else {
-            assert!(r.triangles <= strict.report.triangles, "{r:?}");
-        }
-        assert_eq!(r.relaxed[0].stage, Stage::Place);
-        assert_eq!(r.relaxed[0].from_triangles, strict.report.triangles);
-        assert_eq!(turned_over(&m, &out), 0, "a face turned over");
-        assert!(is_manifold(&out.mesh));
-        let topo = out.mesh.topology_report();
-        assert!(topo.watertight && topo.genus == Some(1), "{topo:?}");
-        assert_eq!(
-            out.record.replay(&m, strict.report.triangles).unwrap(),
-            strict.mesh
-        );
-        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
-
 fn holes_larger_than_the_error_bound_stay_open() {
     each_engine(|engine| {
         let m = sphere_with_triangle_holes(60);
