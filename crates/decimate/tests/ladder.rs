@@ -9,6 +9,7 @@ use curvlod_decimate::{
 use curvlod_mesh::{shapes, Mesh, Vec3};
 
 mod support;
+use support::uv_unfolded;
 
 fn each_engine(test: impl Fn(Engine)) {
     for engine in [Engine::Greedy, Engine::Passes] {
@@ -146,10 +147,13 @@ fn turned_over(input: &Mesh, out: &Simplified) -> usize {
         .count()
 }
 
-#[test]
-fn a_flip_bound_thin_torus_reaches_further_with_the_wider_turn_limit_and_flips_nothing() {
-    // A tube 100 times thinner than its ring: at its last triangles, collapses along the ring
-    // turn the tube's faces by more than 60°.
+/// A tube 100 times thinner than its ring, simplified to 24 triangles under `stage` alone:
+/// at its last triangles the strict rules refuse collapses that turn the tube's faces (by
+/// more than 60°, or over at their optimal position). The greedy order gets further under
+/// the stage; the passes engine's order may leave it where strict stopped (BENCHMARKS.md
+/// "Reaching LOD targets: the ladder"). Either way no face turns over, the torus stays a
+/// closed genus-1 manifold, and the record replays both the strict level and the last.
+fn thin_torus_goes_further_under(stage: Stage) {
     let m = shapes::torus(1.0, 0.01, 48, 8);
     each_engine(|engine| {
         let o = options(engine, Target::Triangles(24));
@@ -161,18 +165,16 @@ fn a_flip_bound_thin_torus_reaches_further_with_the_wider_turn_limit_and_flips_n
             strict.report
         );
         assert_eq!(turned_over(&m, &strict), 0);
-        let out = run(&m, &o.clone().with_ladder(vec![Stage::Turn]));
+        let out = run(&m, &o.clone().with_ladder(vec![stage]));
         let r = &out.report;
-        // The greedy order gets further; the passes engine's order leaves it where strict
-        // stopped (BENCHMARKS.md "Reaching LOD targets: the ladder").
         if engine == Engine::Greedy {
-            assert!(r.triangles < strict.report.triangles, "{r:?}");
+            assert!(r.triangles < strict.report.triangles, "{stage:?}: {r:?}");
         } else {
-            assert!(r.triangles <= strict.report.triangles, "{r:?}");
+            assert!(r.triangles <= strict.report.triangles, "{stage:?}: {r:?}");
         }
-        assert_eq!(r.relaxed[0].stage, Stage::Turn);
+        assert_eq!(r.relaxed[0].stage, stage);
         assert_eq!(r.relaxed[0].from_triangles, strict.report.triangles);
-        assert_eq!(turned_over(&m, &out), 0, "a face turned over");
+        assert_eq!(turned_over(&m, &out), 0, "{stage:?}: a face turned over");
         assert!(is_manifold(&out.mesh));
         let topo = out.mesh.topology_report();
         assert!(topo.watertight && topo.genus == Some(1), "{topo:?}");
@@ -180,7 +182,13 @@ fn a_flip_bound_thin_torus_reaches_further_with_the_wider_turn_limit_and_flips_n
             out.record.replay(&m, strict.report.triangles).unwrap(),
             strict.mesh
         );
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
     });
+}
+
+#[test]
+fn a_flip_bound_thin_torus_reaches_further_with_the_wider_turn_limit_and_flips_nothing() {
+    thin_torus_goes_further_under(Stage::Turn);
 }
 
 /// A bumpy grid with `holes` single-triangle holes (three-edge holes).
@@ -369,15 +377,6 @@ fn sheet_with_strip_charts(n: usize, strips: usize) -> Mesh {
     b.build().unwrap()
 }
 
-/// Whether every triangle keeps a counter-clockwise UV triangle (no chart folded).
-fn uv_unfolded(m: &Mesh) -> bool {
-    let uv = &m.attributes().uvs[0];
-    m.corners().iter().all(|c| {
-        let [a, b, d] = c.map(|w| uv[w as usize]);
-        (b - a).perp_dot(d - a) >= 0.0
-    })
-}
-
 #[test]
 fn seam_ends_on_a_border_move_along_it_under_rims_and_nothing_folds() {
     each_engine(|engine| {
@@ -431,34 +430,8 @@ fn seam_ends_on_a_border_move_along_it_under_rims_and_nothing_folds() {
 
 #[test]
 fn where_the_optimal_position_flips_an_end_or_the_midpoint_takes_the_thin_torus_further() {
-    // The flip-bound thin tube of the `turn` test: at its last triangles the optimal
-    // position of many collapses turns a face over where an end of the edge would not.
-    let m = shapes::torus(1.0, 0.01, 48, 8);
-    each_engine(|engine| {
-        let o = options(engine, Target::Triangles(24));
-        let strict = run(&m, &o);
-        assert!(strict.report.triangles > 24, "{:?}", strict.report);
-        let out = run(&m, &o.clone().with_ladder(vec![Stage::Place]));
-        let r = &out.report;
-        // The greedy order gets further (100 → 72 triangles when this was written); the
-        // passes engine's order leaves it where strict stopped.
-        if engine == Engine::Greedy {
-            assert!(r.triangles < strict.report.triangles, "{r:?}");
-        } else {
-            assert!(r.triangles <= strict.report.triangles, "{r:?}");
-        }
-        assert_eq!(r.relaxed[0].stage, Stage::Place);
-        assert_eq!(r.relaxed[0].from_triangles, strict.report.triangles);
-        assert_eq!(turned_over(&m, &out), 0, "a face turned over");
-        assert!(is_manifold(&out.mesh));
-        let topo = out.mesh.topology_report();
-        assert!(topo.watertight && topo.genus == Some(1), "{topo:?}");
-        assert_eq!(
-            out.record.replay(&m, strict.report.triangles).unwrap(),
-            strict.mesh
-        );
-        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
-    });
+    // The greedy order got from 100 to 72 triangles when this was written.
+    thin_torus_goes_further_under(Stage::Place);
 }
 
 /// An icosphere (4 subdivisions, 5 120 triangles) with `holes` of its triangles removed, no two

@@ -8,7 +8,7 @@ use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
 
 mod support;
-use support::{each_engine, shared_mesh, ENGINE};
+use support::{each_engine, shared_mesh, uv_unfolded, ENGINE};
 
 /// The default options, with the engine of [`each_engine`].
 fn defaults() -> SimplifyOptions {
@@ -608,15 +608,6 @@ fn sphere_with_octant_charts(subdivisions: u32) -> Mesh {
     }
     b.add_uv_set(uvs);
     b.build().unwrap()
-}
-
-/// Whether every triangle keeps a counter-clockwise UV triangle (no chart folded).
-fn uv_unfolded(m: &Mesh) -> bool {
-    let uv = &m.attributes().uvs[0];
-    m.corners().iter().all(|c| {
-        let [a, b, d] = c.map(|w| uv[w as usize]);
-        (b - a).perp_dot(d - a) >= 0.0
-    })
 }
 
 #[test]

@@ -44,3 +44,12 @@ pub fn shared_mesh(name: &str) -> Option<Mesh> {
     }
     Some(curvlod_io::read(&path).unwrap().mesh)
 }
+
+/// Whether every triangle keeps a counter-clockwise UV triangle (no chart folded).
+pub fn uv_unfolded(m: &Mesh) -> bool {
+    let uv = &m.attributes().uvs[0];
+    m.corners().iter().all(|c| {
+        let [a, b, d] = c.map(|w| uv[w as usize]);
+        (b - a).perp_dot(d - a) >= 0.0
+    })
+}
