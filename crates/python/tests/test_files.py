@@ -98,3 +98,18 @@ def test_lod_writes_what_the_cli_writes_and_returns_its_report(blob, cli, tmp_pa
         curvlod.lod(path, tmp_path / "x.glb", ratio=0.5)
     with pytest.raises(OSError, match="nothing.obj"):
         curvlod.lod(tmp_path / "nothing.obj", tmp_path / "x.glb")
+
+
+def test_lod_takes_the_seams_and_the_ladder_as_the_cli_does(blob, cli, tmp_path):
+    _, _, path = blob
+    flags = ["--ratios", "1,0.01", "--samples", "2000", "--seams", "strict", "--ladder", "turn,border"]
+    out = cli("lod", path, "-o", tmp_path / "cli.glb", *flags, "--json")
+    expected = json.loads(out.stdout)
+    report = curvlod.lod(
+        path, tmp_path / "py.glb", ratios=[1, 0.01], samples=2000, seams="strict", ladder=["turn", "border"]
+    )
+    assert (tmp_path / "py.glb").read_bytes() == (tmp_path / "cli.glb").read_bytes()
+    levels = lambda r: [{k: v for k, v in l.items()} for l in r["meshes"][0]["levels"]]
+    assert levels(report) == levels(expected)
+    with pytest.raises(ValueError, match="unknown ladder stage \"sloppy\""):
+        curvlod.lod(path, tmp_path / "x.glb", ladder=["seams", "sloppy"])

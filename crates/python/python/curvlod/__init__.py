@@ -263,7 +263,9 @@ def lod(path_in: PathLike, path_out: PathLike, **options: Any) -> Dict[str, Any]
 
     Options (keyword arguments, with ``curvlod lod``'s defaults): ``ratios`` (1, 0.5, 0.25,
     0.125, 0.0625), ``max_errors`` (None: by ratios), ``curvature_weight`` (0), ``engine``
-    ("greedy" or "passes"; default the library's), ``radii``
+    ("greedy" or "passes"; default the library's), ``seams`` ("auto", "strict" or
+    "permissive"; default "auto"), ``ladder`` (a list of stage names, such as ``["seams",
+    "prune", "turn"]``; default empty: the escalation ladder ``--seams auto`` climbs), ``radii``
     (0.02, 0.05, 0.1), ``absolute`` (False), ``split`` (False: also each level alone as
     ``OUT_LOD<k>.glb``), ``resolution`` (1080), ``pixel_error`` (1), ``samples`` (50 000).
 
