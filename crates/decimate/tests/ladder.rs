@@ -9,7 +9,7 @@ use curvlod_decimate::{
 use curvlod_mesh::{shapes, Mesh, Vec3};
 
 mod support;
-use support::uv_unfolded;
+use support::{on_threads, uv_unfolded};
 
 fn each_engine(test: impl Fn(Engine)) {
     for engine in [Engine::Greedy, Engine::Passes] {
@@ -269,13 +269,7 @@ fn the_ladder_does_not_depend_on_the_thread_count() {
         let o = options(engine, Target::Ratio(0.005)).with_seams(Seams::Auto);
         let runs: Vec<_> = [1, 4]
             .into_iter()
-            .map(|threads| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap()
-                    .install(|| run(&m, &o))
-            })
+            .map(|threads| on_threads(threads, || run(&m, &o)))
             .collect();
         assert_eq!(runs[0], runs[1], "{engine:?}");
         assert!(!runs[0].report.relaxed.is_empty());
@@ -410,13 +404,7 @@ fn seam_ends_on_a_border_move_along_it_under_rims_and_nothing_folds() {
         let auto = o.clone().with_ladder(Stage::AUTO.to_vec());
         let runs: Vec<_> = [1, 4]
             .into_iter()
-            .map(|threads| {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap()
-                    .install(|| run(&m, &auto))
-            })
+            .map(|threads| on_threads(threads, || run(&m, &auto)))
             .collect();
         assert_eq!(runs[0], runs[1], "{engine:?}");
         // Without attributes there is no rim vertex: nothing to relax.
@@ -509,11 +497,7 @@ fn auto_closes_holes_below_the_levels_error_and_reaches_the_target() {
             without.mesh
         );
         // The same at any thread count.
-        let single = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap()
-            .install(|| run(&m, &o));
+        let single = on_threads(1, || run(&m, &o));
         assert_eq!(single, out, "{engine:?}");
     });
 }

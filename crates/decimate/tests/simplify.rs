@@ -8,7 +8,7 @@ use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2, Vec3};
 use proptest::prelude::*;
 
 mod support;
-use support::{each_engine, shared_mesh, uv_unfolded, ENGINE};
+use support::{each_engine, on_threads, shared_mesh, uv_unfolded, ENGINE};
 
 /// The default options, with the engine of [`each_engine`].
 fn defaults() -> SimplifyOptions {
@@ -481,13 +481,7 @@ fn the_output_does_not_depend_on_the_thread_count() {
                 .with_engine(engine);
             let runs: Vec<_> = [1, 2, 4]
                 .into_iter()
-                .map(|threads| {
-                    rayon::ThreadPoolBuilder::new()
-                        .num_threads(threads)
-                        .build()
-                        .unwrap()
-                        .install(|| simplify(m, &options).unwrap())
-                })
+                .map(|threads| on_threads(threads, || simplify(m, &options).unwrap()))
                 .collect();
             assert!(runs[0].report.collapses > 0);
             assert_eq!(runs[0], runs[1], "{engine:?}: 1 and 2 threads");
@@ -662,13 +656,7 @@ fn permissive_seams_do_not_depend_on_the_thread_count() {
                 .with_seams(seams);
             let runs: Vec<_> = [1, 2, 4]
                 .into_iter()
-                .map(|threads| {
-                    rayon::ThreadPoolBuilder::new()
-                        .num_threads(threads)
-                        .build()
-                        .unwrap()
-                        .install(|| simplify(&m, &options).unwrap())
-                })
+                .map(|threads| on_threads(threads, || simplify(&m, &options).unwrap()))
                 .collect();
             assert_eq!(runs[0], runs[1], "{engine:?} {seams:?}: 1 and 2 threads");
             assert_eq!(runs[0], runs[2], "{engine:?} {seams:?}: 1 and 4 threads");

@@ -53,3 +53,12 @@ pub fn uv_unfolded(m: &Mesh) -> bool {
         (b - a).perp_dot(d - a) >= 0.0
     })
 }
+
+/// `f`'s result on a pool of `threads` threads: the determinism tests compare 1 with 4.
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
