@@ -295,11 +295,7 @@ impl State<'_> {
         } else {
             cost
         };
-        let error_sq = if geometric.weight() > 0.0 {
-            geometric_cost / geometric.weight()
-        } else {
-            0.0
-        };
+        let error_sq = geometric.per_weight(geometric_cost);
         priority.is_finite().then_some(Plan {
             remove,
             keep,

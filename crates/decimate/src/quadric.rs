@@ -108,6 +108,16 @@ impl Quadric {
         self.w
     }
 
+    /// `value` (a `Q(p)` of this quadric) per unit of weight: the squared distance a plan
+    /// reports as its error. 0 for a quadric without weight.
+    pub(crate) fn per_weight(&self, value: f64) -> f64 {
+        if self.w > 0.0 {
+            value / self.w
+        } else {
+            0.0
+        }
+    }
+
     /// `Q(p)`, clamped at 0 (round-off can make a positive semi-definite form slightly negative).
     pub(crate) fn eval(&self, p: DVec3) -> f64 {
         let [xx, xy, xz, yy, yz, zz] = self.a;

@@ -135,32 +135,24 @@ impl State<'_> {
         let (k, r) = (plan.keep as usize, plan.remove as usize);
         let (pk, pr) = (self.pos[k], self.pos[r]);
         let q = self.quadric[k].sum(&self.quadric[r]);
-        let mut best: Option<(f64, Plan)> = None;
-        for (p, at) in [(pk, At::Keep), (pr, At::Remove), (0.5 * (pk + pr), At::New)] {
-            let e = q.eval(p);
-            if best.is_some_and(|b| b.0 <= e) {
-                continue;
-            }
+        // Cheapest first (a stable sort keeps that order for ties): the first that passes is
+        // the one taken, and its check leaves its lists in `s`.
+        let mut places = [(pk, At::Keep), (pr, At::Remove), (0.5 * (pk + pr), At::New)]
+            .map(|(p, at)| (q.eval(p), p, at));
+        places.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (e, p, at) in places {
             let alt = Plan {
                 p,
                 at,
-                error_sq: if q.weight() > 0.0 {
-                    e / q.weight()
-                } else {
-                    0.0
-                },
+                error_sq: q.per_weight(e),
                 ..*plan
             };
             if self.check_facing(&alt, s, true).is_ok() {
-                best = Some((e, alt));
+                *plan = alt;
+                return Ok(());
             }
         }
-        let Some((_, alt)) = best else {
-            return first;
-        };
-        *plan = alt;
-        // The lists of the plan accepted.
-        self.check_facing(plan, s, true)
+        first
     }
 
     /// Whether `r`, `k` and `c` bound a hole of three edges that collapsing `r → k` closes
