@@ -3,9 +3,12 @@
 and the built-in shapes, at several ratios, through `curvlod simplify --json`.
 
 Prints a Markdown table (one row per mesh and ratio: input and target triangles, what was
-reached, whether it is within 1 % of the target, the stop reason and the most frequent reason
-the last collapses were refused) and a summary per ratio, over every mesh and over those of at
-least 1 000 triangles. `--json FILE` also writes every row.
+reached, whether it is within 1 % of the target, the stop reason, the most frequent reason
+the last collapses were refused, and the output's topology floor: the fewest triangles its
+components, holes and genus allow, `simplify`'s `topology_floor`) and a summary per ratio,
+over every mesh and over those of at least 1 000 triangles. The summary also counts the rows
+that are reached or whose floor is above the target (within 1 %), so that no collapse keeping
+the topology could reach it. `--json FILE` also writes every row.
 
     python3 tools/reach.py --bin target/release/curvlod [--ratios 0.1,0.02,0.005] \
         [--shared ../shared] [--misses] [-- EXTRA SIMPLIFY ARGS]
@@ -82,11 +85,14 @@ def main():
                 row = {"mesh": name, "ratio": ratio}
                 if "error" in r:
                     row.update(input=None, target=None, triangles=None, ok=None,
-                               stop=r["error"], why="-")
+                               stop=r["error"], why="-", floor=None, floored=False)
                 else:
                     target, got = r["target_triangles"], r["triangles"]
+                    within = max(target * 1.01, target + 1)
+                    floor = (r.get("topology_floor") or {}).get("triangles")
                     row.update(input=r["input_triangles"], target=target, triangles=got,
-                               ok=got <= max(target * 1.01, target + 1),
+                               ok=got <= within, floor=floor,
+                               floored=floor is not None and floor > within,
                                stop=r["stop"], why=dominant(r), seams=r.get("seams"),
                                report=r)
                 rows.append(row)
@@ -94,28 +100,34 @@ def main():
                       file=sys.stderr)
     print(f"`python3 tools/reach.py {' '.join(sys.argv[1:])}`, "
           f"{time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, {time.time() - started:.0f} s\n")
-    print("| mesh | ratio | input | target | reached | within 1 % | stop | most refused by |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| mesh | ratio | input | target | reached | within 1 % | stop | most refused by "
+          "| topology floor |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         if a.misses and r["ok"] is not False:
             continue
         ok = {True: "yes", False: "**no**", None: "error"}[r["ok"]]
+        floor = "-" if r.get("floor") is None else str(r["floor"])
+        if r.get("floored"):
+            floor = f"**{floor}** (above the target)"
         print(f"| {r['mesh']} | {r['ratio']} | {r['input']} | {r['target']} | {r['triangles']} "
-              f"| {ok} | {r['stop']} | {r['why']} |")
-    print("\n| ratio | reached (all meshes) | reached (>= 1 000 triangles) |")
-    print("|---|---|---|")
-    for ratio in ratios:
-        sel = [r for r in rows if r["ratio"] == ratio and r["ok"] is not None]
+              f"| {ok} | {r['stop']} | {r['why']} | {floor} |")
+
+    def frac(rs, key=lambda r: r["ok"]):
+        n = sum(1 for r in rs if key(r))
+        return f"{n}/{len(rs)} ({100 * n / max(len(rs), 1):.0f} %)"
+
+    def explained(r):
+        return r["ok"] or r.get("floored")
+
+    print("\n| ratio | reached (all meshes) | reached (>= 1 000 triangles) "
+          "| reached or floor above the target (>= 1 000 triangles) |")
+    print("|---|---|---|---|")
+    for ratio in ratios + ["all"]:
+        sel = [r for r in rows
+               if (ratio == "all" or r["ratio"] == ratio) and r["ok"] is not None]
         big = [r for r in sel if r["input"] >= 1000]
-        def frac(rs):
-            n = sum(1 for r in rs if r["ok"])
-            return f"{n}/{len(rs)} ({100 * n / max(len(rs), 1):.0f} %)"
-        print(f"| {ratio} | {frac(sel)} | {frac(big)} |")
-    sel = [r for r in rows if r["ok"] is not None]
-    big = [r for r in sel if r["input"] >= 1000]
-    n, m = sum(r["ok"] for r in sel), sum(r["ok"] for r in big)
-    print(f"| all | {n}/{len(sel)} ({100 * n / max(len(sel), 1):.0f} %) "
-          f"| {m}/{len(big)} ({100 * m / max(len(big), 1):.0f} %) |")
+        print(f"| {ratio} | {frac(sel)} | {frac(big)} | {frac(big, explained)} |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=1)

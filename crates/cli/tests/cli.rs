@@ -25,6 +25,8 @@ fn info_on_a_builtin_shape_reports_its_topology_as_json() {
     assert_eq!(info["euler_characteristic"], 0);
     assert_eq!(info["watertight"], true);
     assert_eq!(info["boundary_edges"], 0);
+    // The 7-vertex torus: no simplification keeping the handle goes below 14 triangles.
+    assert_eq!(info["triangle_floor"], 14);
 }
 
 #[test]
@@ -406,11 +408,32 @@ fn the_ladder_prunes_specks_says_which_stages_it_used_and_refuses_unknown_stages
     let strict = run(&[]);
     assert_eq!(strict["relaxed"], serde_json::json!([]), "{strict}");
     assert_eq!(strict["pruned"]["components"], 0);
+    // Stopped short: a sphere and 30 lone triangles need at least 2 + 30 triangles.
+    let floor = &strict["topology_floor"];
+    assert_eq!(floor["components"], 31, "{strict}");
+    assert_eq!(floor["holes"], 30, "{strict}");
+    assert_eq!(floor["triangles"], 32, "{strict}");
+    let text = curvlod(&[
+        "simplify",
+        specks.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--ratio",
+        "0.01",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&text.stdout).contains("needs at least 32 triangles"),
+        "{}",
+        String::from_utf8_lossy(&text.stdout)
+    );
     let auto = run(&["--seams", "auto"]);
     let target = auto["target_triangles"].as_u64().unwrap();
     assert!(auto["triangles"].as_u64().unwrap() <= target + 1, "{auto}");
     assert_eq!(auto["pruned"]["components"], 30, "{auto}");
     assert_eq!(auto["relaxed"][0]["stage"], "prune", "{auto}");
+    // Within one triangle of the target (a two-triangle collapse would overshoot): the floor
+    // is the pruned output's, the sphere alone.
+    assert_eq!(auto["topology_floor"]["components"], 1, "{auto}");
     let back = curvlod(&["info", out.to_str().unwrap(), "--json"]);
     let info: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
     assert_eq!(info["components"], 1, "{info}");

@@ -679,6 +679,11 @@ pub struct SimplifyReport {
     pub pruned: Pruned,
     /// Holes of three edges closed ([`Stage::Holes`], [`Stage::Border`]).
     pub closed_holes: usize,
+    /// When the target was not reached: the fewest triangles a mesh of the output's
+    /// topology can have ([`Mesh::triangle_floor`]). A target below it cannot be reached
+    /// without removing a component, closing a hole or removing a handle; a target above it
+    /// was missed for the reasons in [`SimplifyReport::blocked`]. `None` when reached.
+    pub topology_floor: Option<curvlod_mesh::TriangleFloor>,
 }
 
 /// The output of [`simplify`].

@@ -538,8 +538,10 @@ impl<'m> State<'m> {
             self.attr.as_ref().map(|a| &a.out),
             faces.into_iter(),
         )?;
+        let topology_floor = (stop != StopReason::TargetReached).then(|| mesh.triangle_floor());
         Ok(Simplified {
             report: SimplifyReport {
+                topology_floor,
                 input_triangles: self.mesh.triangle_count(),
                 target_triangles: self.target,
                 triangles: mesh.triangle_count(),

@@ -346,6 +346,40 @@ fn a_tetrahedron_cannot_collapse() {
 }
 
 #[test]
+fn a_run_that_stops_short_reports_its_topology_floor() {
+    each_engine(|| {
+        // A torus and a sphere apart: genus 1 and 0, two components, no holes. No collapse
+        // keeping both can go below 14 + 2 triangles, so a target of 3 is out of reach.
+        let torus = shapes::torus(1.0, 0.3, 16, 10);
+        let ball = shapes::icosphere(0.5, 2);
+        let offset = torus.vertex_count() as u32;
+        let both = Mesh::from_triangles(
+            [torus.positions(), ball.positions()].concat(),
+            (torus.triangles().iter().copied())
+                .chain(ball.triangles().iter().map(|t| t.map(|v| v + offset)))
+                .collect(),
+        )
+        .unwrap();
+        let out = simplify(&both, &to(3)).unwrap();
+        assert_ne!(out.report.stop, StopReason::TargetReached);
+        let floor = out
+            .report
+            .topology_floor
+            .expect("a missed target has a floor");
+        assert_eq!(
+            (floor.components, floor.genus, floor.holes, floor.triangles),
+            (2, 1, 0, 16)
+        );
+        assert!(out.report.triangles >= floor.triangles);
+        assert_eq!(floor, out.mesh.triangle_floor());
+        // A reached target has none.
+        let half = simplify(&both, &to(both.triangle_count() / 2)).unwrap();
+        assert_eq!(half.report.stop, StopReason::TargetReached);
+        assert_eq!(half.report.topology_floor, None);
+    });
+}
+
+#[test]
 fn replaying_the_whole_record_gives_the_output_and_levels_come_from_one_run() {
     each_engine(|| {
         let m = cube_with_uv_seams(8);

@@ -230,6 +230,9 @@ pub struct RunSummary {
     pub relaxed: Vec<RelaxedStage>,
     /// `SimplifyReport::pruned`.
     pub pruned: PrunedSummary,
+    /// `SimplifyReport::topology_floor`: when the run stopped short, the fewest triangles its
+    /// output's topology allows.
+    pub topology_floor: Option<FloorSummary>,
 }
 
 /// One stage of the escalation ladder a run used (`SimplifyReport::relaxed`), for `--json`.
@@ -274,6 +277,62 @@ impl PrunedSummary {
     }
 }
 
+/// `SimplifyReport::topology_floor` (`curvlod_mesh::TriangleFloor`), for `--json`.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct FloorSummary {
+    /// The fewest triangles a mesh of this topology can have.
+    pub triangles: usize,
+    /// Connected components.
+    pub components: usize,
+    /// Boundary loops of the manifold components.
+    pub holes: usize,
+    /// Handles of the manifold components.
+    pub genus: i64,
+    /// Components with a non-manifold edge or vertex, counted one triangle each.
+    pub nonmanifold_components: usize,
+    /// Whether the target is below the floor, so that no collapse keeping the topology could
+    /// reach it.
+    pub above_target: bool,
+}
+
+impl FloorSummary {
+    /// The floor of `report`, when it has one (the run stopped short).
+    pub fn of(report: &SimplifyReport) -> Option<FloorSummary> {
+        report.topology_floor.map(|f| FloorSummary {
+            triangles: f.triangles,
+            components: f.components,
+            holes: f.holes,
+            genus: f.genus,
+            nonmanifold_components: f.nonmanifold_components,
+            above_target: f.triangles > report.target_triangles,
+        })
+    }
+
+    /// One line for a report: the floor, what sets it, and whether it is above the target.
+    pub fn describe(&self) -> String {
+        let verdict = if self.above_target {
+            "more than the target: no collapse that keeps the topology can reach it"
+        } else {
+            "fewer than the target: the topology does not forbid it"
+        };
+        format!(
+            "the output's topology ({} component{}, genus {}, {} hole{}{}) needs at least {} triangles, {}",
+            self.components,
+            if self.components == 1 { "" } else { "s" },
+            self.genus,
+            self.holes,
+            if self.holes == 1 { "" } else { "s" },
+            if self.nonmanifold_components > 0 {
+                format!(", {} non-manifold", self.nonmanifold_components)
+            } else {
+                String::new()
+            },
+            self.triangles,
+            verdict
+        )
+    }
+}
+
 impl RunSummary {
     /// The summary of `report`.
     pub fn of(report: &SimplifyReport) -> RunSummary {
@@ -286,6 +345,7 @@ impl RunSummary {
             permissive_from: report.permissive_from,
             relaxed: RelaxedStage::of(report),
             pruned: PrunedSummary::of(report),
+            topology_floor: FloorSummary::of(report),
         }
     }
 }

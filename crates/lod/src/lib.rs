@@ -21,8 +21,8 @@ mod coverage;
 
 pub use bundle::{bundle, merge_mesh, Bundle, BundleReport, Importance};
 pub use chain::{
-    LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure, PrunedSummary, RelaxedStage,
-    RunSummary,
+    FloorSummary, LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure, PrunedSummary,
+    RelaxedStage, RunSummary,
 };
 pub use coverage::Coverage;
 

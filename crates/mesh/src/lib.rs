@@ -26,7 +26,7 @@ pub use builder::{MeshBuilder, Weld};
 pub use geometry::{Aabb, Normalization};
 pub use glam::{Vec2, Vec3, Vec4};
 pub use progress::Progress;
-pub use topology::{Edge, Topology, TopologyReport};
+pub use topology::{component_floor, Edge, Topology, TopologyReport, TriangleFloor};
 
 use thiserror::Error;
 

@@ -5,6 +5,10 @@
 //! it counts as degenerate and takes no part in edges, fans, components or the Euler
 //! characteristic. A zero-area triangle with three distinct corners is degenerate too, but it
 //! still connects its vertices, since removing it would open the surface.
+//!
+//! [`Mesh::triangle_floor`] bounds from below the triangles any mesh of the same topology
+//! needs, so that a simplification that stops above its target can say whether the target
+//! was within reach without removing a component, closing a hole or changing the genus.
 
 use crate::Mesh;
 
@@ -60,6 +64,57 @@ pub struct TopologyReport {
     pub genus: Option<i64>,
     /// No boundary edges, no non-manifold edges or vertices, and at least one triangle.
     pub watertight: bool,
+}
+
+/// The fewest triangles a mesh with a given topology can have ([`Mesh::triangle_floor`]): a
+/// lower bound, summed over the connected components, that no simplification keeping every
+/// component, hole and handle can go below.
+///
+/// For a manifold component with Euler characteristic χ and `b` boundary loops, with `V`
+/// vertices, `E` edges, `F` triangles and `E_b` border edges: every triangle has three edges
+/// and every interior edge two triangles, so `3F = 2E − E_b`, and with `χ = V − E + F`,
+/// `F = 2V − E_b − 2χ`. The edges join distinct pairs of vertices (`E ≤ V(V−1)/2`) and every
+/// boundary loop has at least three vertices of its own (`E_b ≥ 3b`, `E_b ≤ V`). The least `F`
+/// under those constraints is, for a closed component, `2V − 2χ` at the least `V ≥ 3` with
+/// `3V − 3χ ≤ V(V−1)/2` (Heawood's bound: 14 for a torus, 22 for genus 2; 2 for a sphere, a
+/// triangle written on both sides, as a double-sided sheet simplifies to), and
+/// with borders `V − 2χ` (every vertex on the border) at the least `V ≥ max(3, 3b)` with
+/// `2V − 3χ ≤ V(V−1)/2` (1 for a disc, 6 for an annulus). A bound, not always a triangulation
+/// that exists: genus 2 needs 24, not 22. A component with a non-manifold edge or vertex
+/// counts one triangle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TriangleFloor {
+    /// The bound: the sum of the components' bounds.
+    pub triangles: usize,
+    /// Connected components (through shared vertices).
+    pub components: usize,
+    /// Boundary loops of the manifold components.
+    pub holes: usize,
+    /// Handles of the manifold components: `(2 − χ − b) / 2` each, summed (orientable).
+    pub genus: i64,
+    /// Components with a non-manifold edge or vertex, bounded by one triangle each.
+    pub nonmanifold_components: usize,
+}
+
+/// The least triangles of one manifold component with Euler characteristic `chi` and `holes`
+/// boundary loops (see [`TriangleFloor`]).
+pub fn component_floor(chi: i64, holes: usize) -> usize {
+    let holes = holes as i64;
+    // Edges of the least triangulation with `v` vertices, and whether they fit in `v`
+    // vertices' pairs.
+    let fits = |v: i64, edges: i64| edges <= v * (v - 1) / 2;
+    let mut v = 3.max(3 * holes);
+    if holes == 0 {
+        while !fits(v, 3 * v - 3 * chi) {
+            v += 1;
+        }
+        (2 * v - 2 * chi).max(1) as usize
+    } else {
+        while !fits(v, 2 * v - 3 * chi) {
+            v += 1;
+        }
+        (v - 2 * chi).max(1) as usize
+    }
 }
 
 /// True when triangle `t` repeats a position.
@@ -263,6 +318,52 @@ impl Mesh {
         loops
     }
 
+    /// The fewest triangles a mesh of this topology can have: every component kept, every
+    /// hole and handle kept ([`TriangleFloor`]).
+    pub fn triangle_floor(&self) -> TriangleFloor {
+        let topology = self.topology();
+        let (ids, _) = self.components();
+        // Per component root: (vertices, edges, faces, boundary loops, non-manifold).
+        let mut parts: std::collections::BTreeMap<u32, (i64, i64, i64, usize, bool)> =
+            std::collections::BTreeMap::new();
+        for (v, &id) in ids.iter().enumerate() {
+            if id != u32::MAX {
+                parts.entry(id).or_default().0 += 1;
+                debug_assert!(id as usize <= v);
+            }
+        }
+        for e in &topology.edges {
+            let part = parts.entry(ids[e.v[0] as usize]).or_default();
+            part.1 += 1;
+            part.4 |= e.faces.len() > 2;
+        }
+        for t in self.triangles().iter().filter(|t| !collapsed(t)) {
+            parts.entry(ids[t[0] as usize]).or_default().2 += 1;
+        }
+        for chain in self.boundary_loops(&topology) {
+            parts.entry(ids[chain[0] as usize]).or_default().3 += 1;
+        }
+        for v in self.nonmanifold_vertices() {
+            parts.entry(ids[v as usize]).or_default().4 = true;
+        }
+        let mut floor = TriangleFloor {
+            components: parts.len(),
+            ..TriangleFloor::default()
+        };
+        for &(v, e, f, holes, nonmanifold) in parts.values() {
+            if nonmanifold {
+                floor.nonmanifold_components += 1;
+                floor.triangles += 1;
+                continue;
+            }
+            let chi = v - e + f;
+            floor.triangles += component_floor(chi, holes);
+            floor.holes += holes;
+            floor.genus += (2 - chi - holes as i64) / 2;
+        }
+        floor
+    }
+
     /// Every count `curvlod info` reports.
     pub fn topology_report(&self) -> TopologyReport {
         let topology = self.topology();
@@ -400,6 +501,58 @@ mod tests {
         assert_eq!(r.duplicate_faces, 1);
         assert_eq!(r.degenerate_faces, 2);
         assert_eq!(r.unreferenced_vertices, 1);
+    }
+
+    #[test]
+    fn floors_of_known_minimal_triangulations() {
+        use super::component_floor;
+        // A triangle on both sides, the 7-vertex torus, a triangle, the 6-triangle annulus.
+        assert_eq!(component_floor(2, 0), 2);
+        assert_eq!(component_floor(0, 0), 14);
+        assert_eq!(component_floor(1, 1), 1);
+        assert_eq!(component_floor(0, 2), 6);
+        // Heawood's bound for genus 2 and 4: V ≥ 9 and 11 vertices.
+        assert_eq!(component_floor(-2, 0), 22);
+        assert_eq!(component_floor(-6, 0), 34);
+        // Each hole of a sphere costs vertices: a disc with two holes (χ = −1) needs 9 border
+        // vertices, so 9 + 2 triangles.
+        assert_eq!(component_floor(-1, 3), 11);
+    }
+
+    #[test]
+    fn floor_sums_components_and_never_exceeds_the_mesh() {
+        use crate::shapes;
+        let torus = shapes::torus(1.0, 0.3, 12, 8);
+        let f = torus.triangle_floor();
+        assert_eq!((f.triangles, f.components, f.genus, f.holes), (14, 1, 1, 0));
+        let grid = shapes::grid(4, 4);
+        let g = grid.triangle_floor();
+        assert_eq!((g.triangles, g.components, g.genus, g.holes), (1, 1, 0, 1));
+        let sphere = shapes::icosphere(1.0, 1);
+        let offset = torus.vertex_count() as u32;
+        let both = Mesh::from_triangles(
+            [torus.positions(), sphere.positions()].concat(),
+            (torus.triangles().iter().copied())
+                .chain(sphere.triangles().iter().map(|t| t.map(|v| v + offset)))
+                .collect(),
+        )
+        .unwrap();
+        let b = both.triangle_floor();
+        assert_eq!((b.triangles, b.components), (16, 2));
+        assert!(b.triangles <= both.triangle_count());
+        let t = tetrahedron().triangle_floor();
+        assert_eq!((t.triangles, t.genus), (2, 0));
+    }
+
+    #[test]
+    fn a_nonmanifold_component_counts_one_triangle() {
+        let m = Mesh::from_triangles(
+            vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z, Vec3::NEG_Y],
+            vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+        )
+        .unwrap();
+        let f = m.triangle_floor();
+        assert_eq!((f.triangles, f.nonmanifold_components), (1, 1));
     }
 
     #[test]

@@ -48,6 +48,9 @@ struct Info {
     euler_characteristic: i64,
     genus: Option<i64>,
     watertight: bool,
+    /// The fewest triangles a mesh of this topology can have (every component, hole and
+    /// handle kept): how far simplification can go at most.
+    triangle_floor: usize,
     /// For glTF: the scene around the meshes.
     scene: Option<SceneInfo>,
 }
@@ -115,6 +118,7 @@ pub fn run(_ctx: &super::Context, args: Args) -> anyhow::Result<()> {
         euler_characteristic: topo.euler_characteristic,
         genus: topo.genus,
         watertight: topo.watertight,
+        triangle_floor: mesh.triangle_floor().triangles,
         scene: model.scene.as_ref().map(|s| SceneInfo {
             nodes: s.nodes.len(),
             meshes: s.meshes.len(),
@@ -181,6 +185,13 @@ pub fn run(_ctx: &super::Context, args: Args) -> anyhow::Result<()> {
             ),
         ),
         ("watertight", yes_no(info.watertight).to_string()),
+        (
+            "triangle floor",
+            format!(
+                "{} (the fewest triangles for these components, holes and handles)",
+                info.triangle_floor
+            ),
+        ),
     ];
     for (k, v) in rows {
         println!("{k:<22} {v}");

@@ -244,6 +244,29 @@ fn print_table(report: &LodReport) {
                 k, l.triangles, l.hausdorff, l.rms, l.coverage, l.bytes
             );
         }
+        let run = &mesh.run;
+        if run.triangles > run.target_triangles {
+            // The blocked map is by name; the most frequent blocker, first name on ties.
+            let blocker = run
+                .blocked
+                .iter()
+                .fold(None, |best: Option<(&str, usize)>, (&n, &c)| match best {
+                    Some(b) if b.1 >= c => Some(b),
+                    _ => Some((n, c)),
+                });
+            println!(
+                "  the coarsest level stopped at {} triangles of its target {} ({}{})",
+                run.triangles,
+                run.target_triangles,
+                run.stop,
+                blocker.map_or(String::new(), |(n, c)| format!(
+                    "; {c} of the edges left are blocked by {n}"
+                )),
+            );
+            if let Some(floor) = &run.topology_floor {
+                println!("  {}", floor.describe());
+            }
+        }
     }
     let levels: Vec<String> = report.level_bytes.iter().map(|b| b.to_string()).collect();
     println!(

@@ -112,6 +112,8 @@ struct Report {
     pruned: curvlod_lod::PrunedSummary,
     /// Holes of three edges closed (`holes` stage, or `border`).
     closed_holes: usize,
+    /// When the target was missed: the fewest triangles the output's topology allows.
+    topology_floor: Option<curvlod_lod::FloorSummary>,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -220,6 +222,9 @@ pub fn run(ctx: &super::Context, args: Args) -> anyhow::Result<()> {
                 b.name()
             );
         }
+        if let Some(floor) = &report.topology_floor {
+            println!("{}", floor.describe());
+        }
     }
     Ok(())
 }
@@ -250,6 +255,7 @@ fn report(
         relaxed: curvlod_lod::RelaxedStage::of(r),
         pruned: curvlod_lod::PrunedSummary::of(r),
         closed_holes: r.closed_holes,
+        topology_floor: curvlod_lod::FloorSummary::of(r),
         curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,
