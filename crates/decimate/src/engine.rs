@@ -67,6 +67,29 @@ fn close_holes_below_error(
     }
 }
 
+/// While [`Stage::Turn`] lets faces turn further and the run is short of its target: the
+/// collapses under the normal-turn limit raised the level's error, so collapses up to the new
+/// error may turn faces further too.
+fn turn_below_error(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) {
+    while !st.reached() {
+        let bound = st.prune_bound();
+        if st.turn_bound_sq.is_some_and(|b| b >= bound) {
+            break;
+        }
+        st.turn_bound_sq = Some(bound);
+        let collapses = st.collapses;
+        collapse(st, s, engine, report);
+        if st.collapses == collapses {
+            break;
+        }
+    }
+}
+
 /// A run down to `target` under the strict rules, then each stage of `stages` in turn while
 /// the target is not reached. A stage applies from the triangle count where the rules before
 /// it ran out, so every level above is exactly what those rules make.
@@ -123,6 +146,9 @@ fn descend<'m>(
             }
             if stage == Stage::Holes {
                 close_holes_below_error(&mut st, &mut s, options.engine, report);
+            }
+            if stage == Stage::Turn {
+                turn_below_error(&mut st, &mut s, options.engine, report);
             }
             // Later stages raise the level's error: pieces below it may go now.
             if let Some(bound) = pruning.filter(|_| !st.reached()) {

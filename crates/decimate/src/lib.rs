@@ -178,9 +178,13 @@ pub enum Stage {
     /// move only along their border, so an outline or a hole larger than the level's error
     /// stays ([`SimplifyReport::closed_holes`] counts the holes closed).
     Holes,
-    /// The normal-turn limit ([`SimplifyOptions::max_normal_change_degrees`]) widens to 90°:
-    /// only collapses that turn a face over are refused, over from where it is now or from
-    /// the input face it comes from (turns below 90° add up).
+    /// The normal-turn limit ([`SimplifyOptions::max_normal_change_degrees`]) widens to 90°
+    /// for collapses within the level's error (at most [`SimplifyOptions::max_error`], or
+    /// without a bound at most the largest collapse error of the run, raised as the run goes
+    /// on, as for [`Stage::Holes`]): those are refused only when they turn a face over, from
+    /// where it is now or from the input face it comes from (turns below 90° add up). A
+    /// costlier collapse keeps the limit: at the coarsest levels the optimal position of an
+    /// expensive collapse can sit far off the surface, and the limit is what stops it.
     Turn,
     /// Border vertices may leave their border: along an interior edge onto an interior vertex
     /// (which then carries the border), and a hole of three edges may close by collapsing one
@@ -193,18 +197,25 @@ impl Stage {
     /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
     /// bend but stay on their charts), then pruning and closing holes (pieces and holes below
     /// the level's error are invisible at that level), then other placements where the optimal
-    /// one turns a face over, then rims (seams ending on a border give way there too). None
-    /// loosens a geometric check; [`Stage::ALL`] adds those.
-    pub const AUTO: [Stage; 5] = [
+    /// one turns a face over, then rims (seams ending on a border give way there too). None of
+    /// those loosens a geometric check. Last, where they all run out, the normal-turn limit
+    /// widens to 90° for collapses within the level's error ([`Stage::Turn`]): a face may
+    /// turn further, but still none turns over, from where it is or from its input face, the
+    /// limit meshoptimizer keeps. Without it
+    /// the coarsest levels of textured models stop short (the helmet of ../shared at 462 of
+    /// its 309 at 2 %; BENCHMARKS.md "Reaching LOD targets"). [`Stage::ALL`] adds
+    /// [`Stage::Border`], which changes outlines.
+    pub const AUTO: [Stage; 6] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
+        Stage::Turn,
     ];
 
-    /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then the flip
-    /// limit, then borders (holes and outlines change last).
+    /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
+    /// (holes and outlines change last).
     pub const ALL: [Stage; 7] = [
         Stage::Seams,
         Stage::Prune,

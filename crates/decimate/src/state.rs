@@ -99,6 +99,9 @@ pub(crate) struct State<'m> {
     pub(crate) relaxed: Vec<crate::Relaxation>,
     /// The components pruned so far.
     pub(crate) pruned: crate::Pruned,
+    /// Under [`crate::Stage::Turn`]: the largest error (squared, in diagonals²) of a collapse
+    /// whose faces may turn by up to 90°; `None` before the stage.
+    pub(crate) turn_bound_sq: Option<f64>,
     /// Under [`crate::Stage::Holes`]: the largest hole that may close (half its bounding-box
     /// diagonal, squared, in diagonals²); `None` before the stage.
     pub(crate) hole_bound_sq: Option<f64>,
@@ -200,6 +203,7 @@ impl<'m> State<'m> {
             relaxed: Vec::new(),
             pruned: crate::Pruned::default(),
             hole_bound_sq: None,
+            turn_bound_sq: None,
             closed_holes: 0,
             pos,
             turned,
@@ -363,9 +367,12 @@ impl<'m> State<'m> {
         match stage {
             Stage::Seams => !self.permissive && self.go_permissive(o),
             Stage::Turn => {
-                // Only a turn past 90° (the face turned over) is refused now.
-                let relaxed = self.cos_max_turn > 0.0;
-                self.cos_max_turn = self.cos_max_turn.min(0.0);
+                // Only a turn past 90° (the face turned over) is refused now, in collapses
+                // within the level's error (see `cos_max_turn_for`).
+                let relaxed = self.cos_max_turn > 0.0 && self.turn_bound_sq.is_none();
+                if relaxed {
+                    self.turn_bound_sq = Some(self.prune_bound());
+                }
                 // Turns of up to 90° add up: no face may end up facing away from its input.
                 self.keep_input_facing |= relaxed;
                 relaxed

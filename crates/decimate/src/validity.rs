@@ -93,14 +93,21 @@ impl State<'_> {
     /// Whether moving `v` of live triangle `f` to `p` keeps the triangle acceptable: no flip
     /// or sharp turn of its normal ([`Blocker::Flip`]; with `facing`, not facing away from its
     /// input face either), no sliver ([`Blocker::Quality`]).
-    pub(crate) fn face_ok(&self, f: u32, v: u32, p: DVec3, facing: bool) -> Result<(), Blocker> {
+    pub(crate) fn face_ok(
+        &self,
+        f: u32,
+        v: u32,
+        p: DVec3,
+        facing: bool,
+        cos_max_turn: f64,
+    ) -> Result<(), Blocker> {
         let t = self.tris[f as usize];
         let old = t.map(|x| self.pos[x as usize]);
         let new = t.map(|x| if x == v { p } else { self.pos[x as usize] });
         let (n_old, n_new) = (cross(old[0], old[1], old[2]), cross(new[0], new[1], new[2]));
         let (l_old, l_new) = (n_old.length_squared(), n_new.length_squared());
         let scale = (l_old * l_new).sqrt();
-        if scale > 0.0 && n_old.dot(n_new) < self.cos_max_turn * scale {
+        if scale > 0.0 && n_old.dot(n_new) < cos_max_turn * scale {
             return Err(Blocker::Flip);
         }
         if facing && self.input_normal(f).dot(n_new) < 0.0 {
@@ -222,6 +229,16 @@ impl State<'_> {
         }
     }
 
+    /// The cosine of the largest turn a face may make in a collapse of error `error_sq`:
+    /// the normal-turn limit, or 90° (only a face turning over is refused) under
+    /// [`crate::Stage::Turn`] for a collapse within the level's error so far.
+    fn cos_max_turn_for(&self, error_sq: f64) -> f64 {
+        match self.turn_bound_sq {
+            Some(bound) if error_sq <= bound => self.cos_max_turn.min(0.0),
+            _ => self.cos_max_turn,
+        }
+    }
+
     /// The cross product of input triangle `f` (the live triangle `f` descends from it).
     fn input_normal(&self, f: u32) -> DVec3 {
         let p = self.mesh.positions();
@@ -239,6 +256,7 @@ impl State<'_> {
     /// input face.
     fn check_facing(&self, plan: &Plan, s: &mut Scratch, facing: bool) -> Result<(), Refusal> {
         let (r, k) = (plan.remove, plan.keep);
+        let cos_max_turn = self.cos_max_turn_for(plan.error_sq);
         s.faces_r.clear();
         s.faces_r.extend_from_slice(self.faces(r));
         s.faces_k.clear();
@@ -330,7 +348,7 @@ impl State<'_> {
             {
                 return Err(Refusal::Invalid(Blocker::LinkCondition));
             }
-            self.face_ok(f, r, plan.p, facing)
+            self.face_ok(f, r, plan.p, facing, cos_max_turn)
                 .map_err(Refusal::Invalid)?;
             // Every wedge of the removed vertex must have a partner across the edge.
             if self.attr.is_some() {
@@ -343,7 +361,7 @@ impl State<'_> {
         if plan.at != At::Keep {
             for &f in &s.faces_k {
                 if !self.tris[f as usize].contains(&r) {
-                    self.face_ok(f, k, plan.p, facing)
+                    self.face_ok(f, k, plan.p, facing, cos_max_turn)
                         .map_err(Refusal::Invalid)?;
                 }
             }

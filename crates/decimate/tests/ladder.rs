@@ -119,6 +119,11 @@ fn pruning_respects_the_error_bound() {
 /// How many faces of `out` face away from the input face they come from (the output keeps
 /// the surviving input faces in order; which survive, the record says).
 fn turned_over(input: &Mesh, out: &Simplified) -> usize {
+    turned_over_at(input, out, &out.mesh, out.report.triangles)
+}
+
+/// [`turned_over`] for the level of `out`'s record at `triangles` (`level` is its replay).
+fn turned_over_at(input: &Mesh, out: &Simplified, level: &Mesh, triangles: usize) -> usize {
     let mut parent: Vec<u32> = (0..input.vertex_count() as u32).collect();
     fn root(p: &[u32], mut x: u32) -> u32 {
         while p[x as usize] != x {
@@ -126,7 +131,11 @@ fn turned_over(input: &Mesh, out: &Simplified) -> usize {
         }
         x
     }
-    for c in out.record.collapses() {
+    let collapses = out.record.collapses();
+    for c in collapses
+        .iter()
+        .take_while(|c| c.triangles_after as usize >= triangles)
+    {
         parent[c.removed as usize] = c.kept;
     }
     let survivors: Vec<usize> = input
@@ -139,11 +148,11 @@ fn turned_over(input: &Mesh, out: &Simplified) -> usize {
         })
         .map(|(f, _)| f)
         .collect();
-    assert_eq!(survivors.len(), out.mesh.triangle_count());
+    assert_eq!(survivors.len(), level.triangle_count());
     survivors
         .iter()
         .enumerate()
-        .filter(|&(t, &f)| out.mesh.face_cross(t).dot(input.face_cross(f)) <= 0.0)
+        .filter(|&(t, &f)| level.face_cross(t).dot(input.face_cross(f)) <= 0.0)
         .count()
 }
 
@@ -277,7 +286,7 @@ fn the_ladder_does_not_depend_on_the_thread_count() {
 }
 
 #[test]
-fn the_damaged_helmet_reaches_10_percent_and_gets_further_at_2_percent_under_auto() {
+fn the_damaged_helmet_reaches_10_and_2_percent_under_auto() {
     let Some(m) = support::shared_mesh("meshlab/sample/gltf/DamagedHelmet/DamagedHelmet.gltf")
     else {
         return;
@@ -291,19 +300,22 @@ fn the_damaged_helmet_reaches_10_percent_and_gets_further_at_2_percent_under_aut
             let r = &out.report;
             let target = r.target_triangles;
             assert!(seams_only.triangles > target + target / 100 + 1);
-            if ratio == 0.1 {
+            assert!(
+                r.triangles <= target + target / 100 + 1,
+                "{engine:?} {ratio}: {r:?}"
+            );
+            if ratio == 0.02 {
+                // Flips, seam ends on borders and UV folds stop every stage before the
+                // 90° turn limit (462 triangles, greedy, when this was written). Its
+                // collapses turn no face away from its input face: the faces that face away
+                // (the 60° limit lets turns add up) are no more than where it began.
+                let turn = r.relaxed.iter().find(|x| x.stage == Stage::Turn);
+                let from = turn.expect("the turn stage").from_triangles;
+                let start = out.record.replay(&m, from).unwrap();
                 assert!(
-                    r.triangles <= target + target / 100 + 1,
-                    "{engine:?} {ratio}: {r:?}"
+                    turned_over(&m, &out) <= turned_over_at(&m, &out, &start, from),
+                    "{engine:?}"
                 );
-            } else {
-                // Not reached (flips, seam junctions on borders and UV folds stop it), but
-                // further than permissive seams alone, and the report says why.
-                assert!(
-                    r.triangles < seams_only.triangles,
-                    "{engine:?} {ratio}: {r:?}"
-                );
-                assert!(r.blocked.total() > 0);
             }
             assert_eq!(r.relaxed[0].stage, Stage::Seams);
             assert!(r.pruned.components > 0, "{engine:?} {ratio}: {r:?}");
