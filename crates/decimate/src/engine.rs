@@ -90,6 +90,23 @@ fn turn_below_error(
     }
 }
 
+/// Under [`Stage::Swap`], while the run is short of its target: a round of swaps, each group
+/// with the collapse it lets through, then the engine's collapses again (the swaps changed the
+/// connectivity, so collapses refused before may pass). Every round that goes on collapsed
+/// something, so the rounds end. Whether any swap was made.
+fn swap_while_progress(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) -> bool {
+    let collapses = st.collapses;
+    while !st.reached() && st.swap_round(s) > 0 {
+        collapse(st, s, engine, report);
+    }
+    st.collapses != collapses
+}
+
 /// A run down to `target` under the strict rules, then each stage of `stages` in turn while
 /// the target is not reached. A stage applies from the triangle count where the rules before
 /// it ran out, so every level above is exactly what those rules make.
@@ -138,7 +155,15 @@ fn descend<'m>(
                 stage,
                 from_triangles: from,
             });
-            collapse(&mut st, &mut s, options.engine, report);
+            if stage == Stage::Swap {
+                // Nothing was collapsible before the stage: without a swap it changed nothing.
+                if !swap_while_progress(&mut st, &mut s, options.engine, report) {
+                    st.relaxed.pop();
+                    continue;
+                }
+            } else {
+                collapse(&mut st, &mut s, options.engine, report);
+            }
             // No hole was small enough to close: the level did not need the stage.
             if stage == Stage::Holes && st.closed_holes == closed && st.collapses == collapses {
                 st.relaxed.pop();

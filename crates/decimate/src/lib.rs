@@ -55,6 +55,7 @@ mod queue;
 mod record;
 mod setup;
 mod state;
+mod swap;
 mod twins;
 mod validity;
 
@@ -170,6 +171,17 @@ pub enum Stage {
     /// them, and the interior between those fixed outlines runs out of collapses that turn no
     /// face over.
     Rims,
+    /// When nothing is collapsible, interior edges are swapped (triangles `abc`, `bad` become
+    /// `cdb`, `dca`) to let a refused collapse through, each group of swaps together with the
+    /// collapse it unblocks, while that makes progress: the topology stays, the connectivity
+    /// changes (a surface of genus `g` otherwise stops where every edge left lies on a 3-cycle
+    /// the link condition refuses, well above the fewest triangles its genus allows). A swap
+    /// must stay within the level's error as under [`Stage::Prune`]: the height of the
+    /// tetrahedron `abcd` is at most [`SimplifyOptions::max_error`], or without a bound at most
+    /// the largest collapse error of the run so far; it creates no edge that exists already,
+    /// turns no face past the normal limit or away from its input face, and leaves borders,
+    /// seams and material borders alone ([`SimplifyReport::swaps`] counts the swaps).
+    Swap,
     /// A hole whose border has shrunk to three edges closes, by collapsing one of them (the
     /// other two become one interior edge), when the hole is below the level's error: half
     /// its bounding-box diagonal is at most [`SimplifyOptions::max_error`], or without a bound
@@ -203,31 +215,36 @@ impl Stage {
     /// turn further, but still none turns over, from where it is or from its input face, the
     /// limit meshoptimizer keeps. Without it
     /// the coarsest levels of textured models stop short (the helmet of ../shared at 462 of
-    /// its 309 at 2 %; BENCHMARKS.md "Reaching LOD targets"). [`Stage::ALL`] adds
-    /// [`Stage::Border`], which changes outlines.
-    pub const AUTO: [Stage; 6] = [
+    /// its 309 at 2 %; BENCHMARKS.md "Reaching LOD targets"). Where that runs out too, edges
+    /// swap within the level's error to let refused collapses through ([`Stage::Swap`]): the
+    /// connectivity changes, the topology does not (last, so that every level the stages before
+    /// reach stays as they make it). [`Stage::ALL`] adds [`Stage::Border`], which changes
+    /// outlines.
+    pub const AUTO: [Stage; 7] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
         Stage::Turn,
+        Stage::Swap,
     ];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
     /// (holes and outlines change last).
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; 8] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
         Stage::Turn,
+        Stage::Swap,
         Stage::Border,
     ];
 
     /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
-    /// `"place"`, `"rims"`, `"turn"`, `"border"`.
+    /// `"place"`, `"rims"`, `"swap"`, `"turn"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
@@ -235,6 +252,7 @@ impl Stage {
             Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
+            Stage::Swap => "swap",
             Stage::Turn => "turn",
             Stage::Border => "border",
         }
@@ -695,6 +713,8 @@ pub struct SimplifyReport {
     /// without removing a component, closing a hole or removing a handle; a target above it
     /// was missed for the reasons in [`SimplifyReport::blocked`]. `None` when reached.
     pub topology_floor: Option<curvlod_mesh::TriangleFloor>,
+    /// Interior edges swapped to let collapses through ([`Stage::Swap`]).
+    pub swaps: usize,
 }
 
 /// The output of [`simplify`].

@@ -6,6 +6,10 @@
 //! rewrites the kept wedges' attributes. A level is the input's triangles seen through those
 //! maps, minus the ones that became degenerate. Replaying `k` collapses costs `O(k + T)`; many
 //! levels in one pass ([`CollapseRecord::levels`]) cost `O(collapses + levels·T)`.
+//!
+//! Edge swaps ([`crate::Stage::Swap`]) are listed apart, each before the collapse it made way
+//! for: a swap re-points one corner of each of its two triangles, so a replay keeps its own
+//! copy of the input's triangles and rewrites those corners when it reaches that collapse.
 
 use curvlod_mesh::{Attributes, Mesh, MeshError, Vec3};
 
@@ -45,6 +49,20 @@ pub struct CollapseRecord {
     pairs: Vec<[u32; 2]>,
     /// The kept wedge's new attribute channels, `channels` per pair.
     values: Vec<f32>,
+    /// The corners re-pointed by edge swaps, in order.
+    swaps: Vec<Repoint>,
+}
+
+/// One corner re-pointed by an edge swap ([`crate::Stage::Swap`]): in input triangle `face`,
+/// the corner at position `from` goes to position `to` and wedge `wedge`, just before collapse
+/// `before` (the index in the record's collapses).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Repoint {
+    before: u32,
+    face: u32,
+    from: u32,
+    to: u32,
+    wedge: u32,
 }
 
 impl CollapseRecord {
@@ -93,6 +111,23 @@ impl CollapseRecord {
         }
     }
 
+    /// Re-points, before the collapse about to be pushed, the corner of triangle `face` at
+    /// position `from` to position `to` and wedge `wedge` (one half of an edge swap).
+    pub(crate) fn push_swap(&mut self, face: u32, from: u32, to: u32, wedge: u32) {
+        self.swaps.push(Repoint {
+            before: self.collapses.len() as u32,
+            face,
+            from,
+            to,
+            wedge,
+        });
+    }
+
+    /// How many edge swaps the record holds ([`crate::Stage::Swap`]).
+    pub fn swaps(&self) -> usize {
+        self.swaps.len() / 2
+    }
+
     /// Adds a wedge pair of the collapse about to be pushed.
     pub(crate) fn push_pair(&mut self, removed: u32, kept: u32, values: &[f32]) {
         self.pairs.push([removed, kept]);
@@ -136,12 +171,17 @@ impl CollapseRecord {
     }
 }
 
-/// Replay state: position and wedge parents, current positions and attributes.
+/// Replay state: position and wedge parents, current positions and attributes, and the
+/// input's triangles and corners as edge swaps left them.
 struct Replay {
     parent: Vec<u32>,
     wedge_parent: Vec<u32>,
     positions: Vec<Vec3>,
     attributes: Option<(Attributes, Layout)>,
+    triangles: Vec<[u32; 3]>,
+    corners: Vec<[u32; 3]>,
+    /// The next edge swap to replay.
+    next_swap: usize,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -166,10 +206,26 @@ impl Replay {
             },
             positions: mesh.positions().to_vec(),
             attributes,
+            triangles: mesh.triangles().to_vec(),
+            corners: mesh.corners().to_vec(),
+            next_swap: 0,
         }
     }
 
     fn apply(&mut self, record: &CollapseRecord, i: usize) {
+        while let Some(w) = record
+            .swaps
+            .get(self.next_swap)
+            .filter(|w| w.before as usize == i)
+        {
+            let f = w.face as usize;
+            let s = (0..3)
+                .find(|&s| find(&mut self.parent, self.triangles[f][s]) == w.from)
+                .expect("a swapped triangle holds the corner it re-points");
+            self.triangles[f][s] = w.to;
+            self.corners[f][s] = w.wedge;
+            self.next_swap += 1;
+        }
         let c = &record.collapses[i];
         self.parent[c.removed as usize] = c.kept;
         self.positions[c.kept as usize] = c.position;
@@ -192,7 +248,7 @@ impl Replay {
 
     fn snapshot(&mut self, mesh: &Mesh) -> Result<Mesh, MeshError> {
         let mut faces = Vec::with_capacity(mesh.triangle_count());
-        for (f, (t, c)) in mesh.triangles().iter().zip(mesh.corners()).enumerate() {
+        for (f, (t, c)) in self.triangles.iter().zip(&self.corners).enumerate() {
             let t = t.map(|v| find(&mut self.parent, v));
             if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 continue;

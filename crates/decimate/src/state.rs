@@ -107,6 +107,10 @@ pub(crate) struct State<'m> {
     pub(crate) hole_bound_sq: Option<f64>,
     /// The holes closed so far.
     pub(crate) closed_holes: usize,
+    /// Whether edges may be swapped to let collapses through ([`crate::Stage::Swap`]).
+    pub(crate) swapping: bool,
+    /// The edges swapped so far.
+    pub(crate) swaps: usize,
 }
 
 /// A disconnected component of the live mesh (see [`State::pieces`]).
@@ -205,6 +209,8 @@ impl<'m> State<'m> {
             hole_bound_sq: None,
             turn_bound_sq: None,
             closed_holes: 0,
+            swapping: false,
+            swaps: 0,
             pos,
             turned,
             live_twins: twins.twins.len(),
@@ -400,6 +406,7 @@ impl<'m> State<'m> {
                 relaxed
             }
             Stage::Rims => !self.rims && self.attr.is_some() && self.go_rims(o),
+            Stage::Swap => !std::mem::replace(&mut self.swapping, true),
             Stage::Prune => false,
         }
     }
@@ -560,6 +567,7 @@ impl<'m> State<'m> {
                 relaxed: self.relaxed,
                 pruned: self.pruned,
                 closed_holes: self.closed_holes,
+                swaps: self.swaps,
                 blocked,
                 reoriented: self.turned.iter().filter(|&&t| t).count(),
                 double_sided: self.twins.double_sided,

@@ -15,7 +15,7 @@ use crate::Blocker;
 
 /// A triangle quality (see [`quality`]) below this counts as zero area: an aspect ratio of about
 /// a million, which no collapse may create (it may keep one the input already had).
-const DEGENERATE_QUALITY: f64 = 1e-6;
+pub(crate) const DEGENERATE_QUALITY: f64 = 1e-6;
 
 /// Why one candidate was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,7 +76,7 @@ pub(crate) fn cross(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
 
 /// `q = 2√3·|cross| / Σ edge² = 4√3·area / Σ edge²` of triangle `[a, b, c]` whose cross
 /// product has length `cross_length`: 1 for an equilateral triangle, 0 for a degenerate one.
-fn quality_of([a, b, c]: [DVec3; 3], cross_length: f64) -> f64 {
+pub(crate) fn quality_of([a, b, c]: [DVec3; 3], cross_length: f64) -> f64 {
     let s = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
     if s > 0.0 {
         2.0 * 3f64.sqrt() * cross_length / s
@@ -240,7 +240,7 @@ impl State<'_> {
     }
 
     /// The cross product of input triangle `f` (the live triangle `f` descends from it).
-    fn input_normal(&self, f: u32) -> DVec3 {
+    pub(crate) fn input_normal(&self, f: u32) -> DVec3 {
         let p = self.mesh.positions();
         let [a, b, c] = self.mesh.triangles()[f as usize].map(|x| p[x as usize].as_dvec3());
         cross(a, b, c)

@@ -114,6 +114,8 @@ struct Report {
     closed_holes: usize,
     /// When the target was missed: the fewest triangles the output's topology allows.
     topology_floor: Option<curvlod_lod::FloorSummary>,
+    /// Interior edges swapped to let collapses through (`swap` stage).
+    swaps: usize,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -256,6 +258,7 @@ fn report(
         pruned: curvlod_lod::PrunedSummary::of(r),
         closed_holes: r.closed_holes,
         topology_floor: curvlod_lod::FloorSummary::of(r),
+        swaps: r.swaps,
         curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,
