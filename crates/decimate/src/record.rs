@@ -150,6 +150,20 @@ impl CollapseRecord {
         Ok(self.levels(mesh, &[triangles])?.remove(0))
     }
 
+    /// Which input triangles the level [`Self::replay`] gives for `triangles` keeps, in its
+    /// order: its triangle `t` is input triangle `faces[t]` (with its corners as collapses and
+    /// edge swaps left them).
+    pub fn input_faces(&self, mesh: &Mesh, triangles: usize) -> Vec<usize> {
+        let mut state = Replay::new(mesh, self.attributes);
+        for i in 0..self.collapses.len() {
+            if (self.collapses[i].triangles_after as usize) < triangles {
+                break;
+            }
+            state.apply(self, i);
+        }
+        state.live_faces().map(|(f, _)| f).collect()
+    }
+
     /// [`Self::replay`] at several targets in one pass over the record; the meshes come back in
     /// the order of `targets`.
     pub fn levels(&self, mesh: &Mesh, targets: &[usize]) -> Result<Vec<Mesh>, MeshError> {
@@ -246,17 +260,24 @@ impl Replay {
         }
     }
 
+    /// The input triangles still alive, with their current positions.
+    fn live_faces(&mut self) -> impl Iterator<Item = (usize, [u32; 3])> + '_ {
+        let parent = &mut self.parent;
+        self.triangles.iter().enumerate().filter_map(move |(f, t)| {
+            let t = t.map(|v| find(parent, v));
+            (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).then_some((f, t))
+        })
+    }
+
     fn snapshot(&mut self, mesh: &Mesh) -> Result<Mesh, MeshError> {
-        let mut faces = Vec::with_capacity(mesh.triangle_count());
-        for (f, (t, c)) in self.triangles.iter().zip(&self.corners).enumerate() {
-            let t = t.map(|v| find(&mut self.parent, v));
-            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-                continue;
-            }
+        let live: Vec<(usize, [u32; 3])> = self.live_faces().collect();
+        let mut faces = Vec::with_capacity(live.len());
+        for (f, t) in live {
+            let c = self.corners[f];
             let c = if self.attributes.is_some() {
                 c.map(|w| find(&mut self.wedge_parent, w))
             } else {
-                *c
+                c
             };
             faces.push((f, t, c));
         }

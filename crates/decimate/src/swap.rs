@@ -116,10 +116,7 @@ impl State<'_> {
             new_g[slot(&tg, from_g)] = c;
             self.face_swap_ok(f, new_f) && self.face_swap_ok(g, new_g)
         };
-        let Some((from_f, from_g)) = [(b, a), (a, b)].into_iter().find(|&(x, y)| passes(x, y))
-        else {
-            return None;
-        };
+        let (from_f, from_g) = [(b, a), (a, b)].into_iter().find(|&(x, y)| passes(x, y))?;
         let wedges = |h: u32| {
             if self.corners.is_empty() {
                 self.tris[h as usize]
@@ -150,7 +147,7 @@ impl State<'_> {
         let (n_old, n_new) = (cross(old[0], old[1], old[2]), cross(new[0], new[1], new[2]));
         let (l_old, l_new) = (n_old.length_squared(), n_new.length_squared());
         let scale = (l_old * l_new).sqrt();
-        if !(scale > 0.0) || n_old.dot(n_new) < self.cos_max_turn * scale {
+        if scale.is_nan() || scale <= 0.0 || n_old.dot(n_new) < self.cos_max_turn * scale {
             return false;
         }
         let turned = self.turned.get(f as usize).copied().unwrap_or(false);
@@ -428,7 +425,7 @@ fn tetrahedron_height_sq(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<f64> 
     let n = ab.cross(cd);
     let scale = ab.length() * cd.length();
     let l = n.length();
-    if !(l > MIN_DIAGONAL_SINE * scale) {
+    if l.is_nan() || l <= MIN_DIAGONAL_SINE * scale {
         return None;
     }
     let h = (c - a).dot(n) / l;
