@@ -34,6 +34,10 @@ use crate::Blocker;
 /// condition (most refusals have one or two), and one for a face that would turn over.
 const MAX_SWAPS_PER_COLLAPSE: usize = 6;
 
+/// A collapse the link condition refuses is tried with each of this many first swaps (the
+/// best, then the next ones): a first cut that leads nowhere can block a second.
+const FIRST_CHOICES: usize = 3;
+
 /// Two diagonals closer to parallel than this (the sine of their angle) span no tetrahedron
 /// whose height can be trusted: the swap is refused.
 const MIN_DIAGONAL_SINE: f64 = 1e-9;
@@ -261,6 +265,19 @@ impl State<'_> {
     /// swaps within `bound_sq` (at most [`MAX_SWAPS_PER_COLLAPSE`]); returns the kept vertex.
     /// Nothing changes otherwise.
     fn swap_and_collapse(&mut self, a: u32, b: u32, bound_sq: f64, s: &mut Scratch) -> Option<u32> {
+        (0..FIRST_CHOICES).find_map(|first| self.swap_and_collapse_from(a, b, bound_sq, first, s))
+    }
+
+    /// [`State::swap_and_collapse`], taking the `first`-best swap first (by the order of
+    /// [`State::cut_shared_neighbour`]) and then the best each time.
+    fn swap_and_collapse_from(
+        &mut self,
+        a: u32,
+        b: u32,
+        bound_sq: f64,
+        first: usize,
+        s: &mut Scratch,
+    ) -> Option<u32> {
         let mut done: Vec<Swap> = Vec::new();
         let accepted = loop {
             let mut buf = std::mem::take(&mut self.attr_buf);
@@ -278,9 +295,13 @@ impl State<'_> {
             }
             let next = match outcome {
                 Err(Refusal::Invalid(Blocker::LinkCondition)) => {
-                    self.cut_shared_neighbour(&plan, bound_sq)
+                    let nth = if done.is_empty() { first } else { 0 };
+                    self.cut_shared_neighbour(&plan, bound_sq, nth)
                 }
-                Err(Refusal::Invalid(Blocker::Flip | Blocker::Quality)) => {
+                // Only the link condition's choices branch.
+                Err(Refusal::Invalid(Blocker::Flip | Blocker::Quality))
+                    if first == 0 || !done.is_empty() =>
+                {
                     self.swap_for_faces(a, b, bound_sq, s)
                 }
                 _ => None,
@@ -318,8 +339,9 @@ impl State<'_> {
     /// For a collapse the link condition refuses: the swap, of least height, that cuts one of
     /// its ends off from a shared neighbour that is not an apex of its triangles; when there is
     /// none, the swap of least height of another edge at either end (not to an apex), which
-    /// lowers that end's degree and changes the edges a later cut would create.
-    fn cut_shared_neighbour(&self, plan: &Plan, bound_sq: f64) -> Option<Swap> {
+    /// lowers that end's degree and changes the edges a later cut would create. `nth` takes
+    /// the `nth` in that order instead (cuts by height, then the others by height).
+    fn cut_shared_neighbour(&self, plan: &Plan, bound_sq: f64, nth: usize) -> Option<Swap> {
         let (r, k) = (plan.remove, plan.keep);
         let neighbours = |v: u32| {
             let mut n: Vec<u32> = self
@@ -350,9 +372,18 @@ impl State<'_> {
         };
         let edges: Vec<(u32, u32)> = [others(r, &nr), others(k, &nk)].concat();
         let (cuts, rest): (Vec<_>, Vec<_>) = edges.into_iter().partition(|(_, x)| shared(x));
-        [cuts, rest].into_iter().find_map(|edges| {
-            least_high(edges.into_iter().map(|(v, x)| self.swap_of(v, x, bound_sq)))
-        })
+        let by_height = |edges: Vec<(u32, u32)>| {
+            let mut swaps: Vec<Swap> = edges
+                .into_iter()
+                .filter_map(|(v, x)| self.swap_of(v, x, bound_sq))
+                .collect();
+            // Stable: ties keep the order of the edges.
+            swaps.sort_by(|p, q| p.height_sq.total_cmp(&q.height_sq));
+            swaps
+        };
+        let mut swaps = by_height(cuts);
+        swaps.extend(by_height(rest));
+        swaps.into_iter().nth(nth)
     }
 
     /// For a collapse of `(a, b)` refused because a face would turn over or become a sliver:
@@ -404,17 +435,6 @@ fn unblockable(outcome: Result<(), Refusal>) -> bool {
             Blocker::LinkCondition | Blocker::Flip | Blocker::Quality
         ))
     )
-}
-
-/// The allowed swap of least height (the first on ties).
-fn least_high(swaps: impl IntoIterator<Item = Option<Swap>>) -> Option<Swap> {
-    swaps
-        .into_iter()
-        .flatten()
-        .fold(None, |best: Option<Swap>, w| match best {
-            Some(b) if b.height_sq <= w.height_sq => Some(b),
-            _ => Some(w),
-        })
 }
 
 /// The squared height of tetrahedron `abcd` over its two diagonals `ab` and `cd`: the

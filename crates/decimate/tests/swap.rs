@@ -242,10 +242,9 @@ fn swaps_do_not_depend_on_the_thread_count() {
 }
 
 /// Under an error bound, the stage's output is within the bound of the level where it began:
-/// on the torus at 5 % the one swap that would let a collapse through has a tetrahedron 6 %
-/// of the diagonal high (measured with the height check left out: the output then moved 6.2 %
-/// from that level), so it is refused; on the genus-3 plate at 1e-6 the swaps lie in its flat
-/// faces.
+/// on the torus at 5 % the height check refuses the swap that would let a collapse through
+/// (with the check left out, the greedy output moves 6.1 % of the diagonal from that level and
+/// this test fails); on the genus-3 plate at 1e-6 the swaps lie in its flat faces.
 #[test]
 fn under_an_error_bound_the_stage_stays_within_it_of_where_it_began() {
     for (m, bound) in [
