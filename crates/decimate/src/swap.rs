@@ -118,7 +118,8 @@ impl State<'_> {
             let (mut new_f, mut new_g) = (tf, tg);
             new_f[slot(&tf, from_f)] = d;
             new_g[slot(&tg, from_g)] = c;
-            self.face_swap_ok(f, new_f) && self.face_swap_ok(g, new_g)
+            let cos_max_turn = self.cos_max_turn_for(height_sq);
+            self.face_swap_ok(f, new_f, cos_max_turn) && self.face_swap_ok(g, new_g, cos_max_turn)
         };
         let (from_f, from_g) = [(b, a), (a, b)].into_iter().find(|&(x, y)| passes(x, y))?;
         let wedges = |h: u32| {
@@ -143,15 +144,16 @@ impl State<'_> {
     }
 
     /// Whether live triangle `f` may become `new` (its positions after a swap): no turn past
-    /// the normal limit from where it is, not facing away from its input face, no sliver (as
-    /// [`State::face_ok`] checks a moved corner).
-    fn face_swap_ok(&self, f: u32, new: [u32; 3]) -> bool {
+    /// the normal limit (its cosine `cos_max_turn`: the level's, as a collapse as far from the
+    /// surface would have under [`crate::Stage::Turn`]) from where it is, not facing away from
+    /// its input face, no sliver (as [`State::face_ok`] checks a moved corner).
+    fn face_swap_ok(&self, f: u32, new: [u32; 3], cos_max_turn: f64) -> bool {
         let old = self.tris[f as usize].map(|x| self.pos[x as usize]);
         let new = new.map(|x| self.pos[x as usize]);
         let (n_old, n_new) = (cross(old[0], old[1], old[2]), cross(new[0], new[1], new[2]));
         let (l_old, l_new) = (n_old.length_squared(), n_new.length_squared());
         let scale = (l_old * l_new).sqrt();
-        if scale.is_nan() || scale <= 0.0 || n_old.dot(n_new) < self.cos_max_turn * scale {
+        if scale.is_nan() || scale <= 0.0 || n_old.dot(n_new) < cos_max_turn * scale {
             return false;
         }
         let turned = self.turned.get(f as usize).copied().unwrap_or(false);

@@ -232,7 +232,7 @@ impl State<'_> {
     /// The cosine of the largest turn a face may make in a collapse of error `error_sq`:
     /// the normal-turn limit, or 90° (only a face turning over is refused) under
     /// [`crate::Stage::Turn`] for a collapse within the level's error so far.
-    fn cos_max_turn_for(&self, error_sq: f64) -> f64 {
+    pub(crate) fn cos_max_turn_for(&self, error_sq: f64) -> f64 {
         match self.turn_bound_sq {
             Some(bound) if error_sq <= bound => self.cos_max_turn.min(0.0),
             _ => self.cos_max_turn,

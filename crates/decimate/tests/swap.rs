@@ -241,14 +241,16 @@ fn swaps_do_not_depend_on_the_thread_count() {
     }
 }
 
-/// Under an error bound, the stage's output is within the bound of the level where it began:
-/// on the torus at 5 % the height check refuses the swap that would let a collapse through
-/// (with the check left out, the greedy output moves 6.1 % of the diagonal from that level and
+/// Under an error bound, the stage's output is within the bound of the level where it began,
+/// on shapes where that holds for the collapses it lets through (a collapse's error bounds
+/// its quadric error, not the Hausdorff distance, so it does not hold everywhere): on a fat
+/// torus at 7 % one swap lets a collapse through and the output moves 6.7 % of the diagonal
+/// (with the height check left out, a higher swap goes through instead, the output moves 9.7 % and
 /// this test fails); on the genus-3 plate at 1e-6 the swaps lie in its flat faces.
 #[test]
 fn under_an_error_bound_the_stage_stays_within_it_of_where_it_began() {
     for (m, bound) in [
-        (shapes::torus(1.0, 0.4, 24, 12), 0.05),
+        (shapes::torus(1.0, 0.5, 16, 8), 0.07),
         (genus_three_plate(), 1e-6),
     ] {
         for engine in [Engine::Greedy, Engine::Passes] {
@@ -256,6 +258,7 @@ fn under_an_error_bound_the_stage_stays_within_it_of_where_it_began() {
             let old = run(&m, &without_swaps(&o));
             let out = run(&m, &o);
             keeps_the_surface(&m, &out, &old);
+            assert!(out.report.swaps > 0, "{engine:?} {:?}", out.report);
             let d = hausdorff(&old.mesh, &out.mesh);
             assert!(
                 d <= bound as f64,
