@@ -8,8 +8,10 @@
 //! collapse through, and only together with it (the swaps and the collapse are one step of the
 //! record, so a replay takes all or none): for a collapse refused by the link condition, each
 //! shared neighbour `x` of its ends that is not an apex of its triangles is cut off from one
-//! end by swapping that end's edge to `x`; for one refused because a face would turn over or
-//! become a sliver, one swap of an edge around its ends is tried. When the collapse still
+//! end by swapping that end's edge to `x` (when no such cut is allowed, another edge at either
+//! end is swapped, which lowers its degree and changes the edges a later cut creates; the
+//! three best first swaps are tried in turn); for one refused because a face would turn over
+//! or become a sliver, one swap of an edge around its ends is tried. When the collapse still
 //! fails, the swaps are undone.
 //!
 //! A swap is allowed only within the level's error, as [`crate::Stage::Prune`] and
@@ -17,7 +19,8 @@
 //! between the lines `ab` and `cd`, how far the new surface is from the old) is at most
 //! [`crate::SimplifyOptions::max_error`], or without a bound the largest collapse error of the
 //! run so far. It keeps the mesh manifold (no edge `cd` may exist already), turns neither new
-//! face past the normal limit from the face whose slot it takes nor away from that face's
+//! face past the level's normal limit (as for a collapse of that error, see
+//! [`crate::Stage::Turn`]) from the face whose slot it takes nor away from that face's
 //! input face, makes no sliver, and leaves borders, seams, material borders, twins and
 //! complex or locked ends alone.
 
