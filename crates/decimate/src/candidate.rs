@@ -117,6 +117,7 @@ impl State<'_> {
             Some(EdgeKind::Seam) => {
                 count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)
             }
+            Some(EdgeKind::NonManifold) => count > 2,
         }
     }
 
@@ -238,15 +239,37 @@ impl State<'_> {
                 full.add(&reduced_attribute_quadric(&buf[..st], &attr.weights));
             }
         } else if let Some(attr) = &self.attr {
-            for &f in &ef[..count.min(2)] {
-                let s = &self.tris[f as usize];
-                let pair = [
-                    self.corners[f as usize][slot(s, remove)],
-                    self.corners[f as usize][slot(s, keep)],
-                ];
-                if npairs == 0 || pairs[0] != pair {
-                    pairs[npairs] = pair;
-                    npairs += 1;
+            if count > 2 {
+                // Along a non-manifold curve (`Stage::Curves`): every sheet's triangle on the
+                // edge pairs the removed wedge (a curve vertex has one) with a kept wedge, and
+                // they must all be the same one.
+                for &f in self.faces(remove) {
+                    let s = &self.tris[f as usize];
+                    if !s.contains(&keep) {
+                        continue;
+                    }
+                    let pair = [
+                        self.corners[f as usize][slot(s, remove)],
+                        self.corners[f as usize][slot(s, keep)],
+                    ];
+                    if npairs == 0 {
+                        pairs[0] = pair;
+                        npairs = 1;
+                    } else if pairs[0] != pair {
+                        return None;
+                    }
+                }
+            } else {
+                for &f in &ef[..count.min(2)] {
+                    let s = &self.tris[f as usize];
+                    let pair = [
+                        self.corners[f as usize][slot(s, remove)],
+                        self.corners[f as usize][slot(s, keep)],
+                    ];
+                    if npairs == 0 || pairs[0] != pair {
+                        pairs[npairs] = pair;
+                        npairs += 1;
+                    }
                 }
             }
             // A removed wedge must go to exactly one kept wedge.

@@ -40,6 +40,8 @@ impl State<'_> {
         let (r, k) = (plan.remove, plan.keep);
         let closing =
             (self.free_borders || self.hole_bound_sq.is_some()) && self.closes_a_hole(r, k);
+        // A vertex moving along a non-manifold curve (only under `Stage::Curves`).
+        let on_curve = self.kind[r as usize] == VertexKind::Curve;
         self.retire_edge_triangles(r, k, s);
         self.repoint_triangles(plan, s);
         // The kept vertex's list: its own survivors, then the removed vertex's. The triangles
@@ -79,8 +81,12 @@ impl State<'_> {
         if closing {
             self.closed_holes += 1;
         }
-        if self.free_borders || closing {
-            self.reclassify_around(k, closing && self.hole_bound_sq.is_some());
+        if on_curve {
+            // The sheets that met at the edge may have come apart or vanished (a fin's last
+            // triangle): the vertices around are classified again, curve ends too.
+            self.reclassify_around(k, true, true);
+        } else if self.free_borders || closing {
+            self.reclassify_around(k, closing && self.hole_bound_sq.is_some(), false);
         }
     }
 
@@ -96,8 +102,11 @@ impl State<'_> {
     /// Under [`crate::Stage::Border`] a collapse can move the border onto an interior vertex,
     /// and under it or [`crate::Stage::Holes`] close a hole: the kept vertex and its neighbours
     /// of border or manifold kind (and, after closing a hole, of complex kind: where holes met)
-    /// are classified again.
-    fn reclassify_around(&mut self, k: u32, complex_too: bool) {
+    /// are classified again. After a collapse along a non-manifold curve (`curve`,
+    /// [`crate::Stage::Curves`]), complex and curve vertices too; a vertex that comes out on a
+    /// border is then locked under [`crate::SimplifyOptions::lock_border`], as
+    /// [`State::classify_all`] locks it, and counts for [`State::has_border`].
+    fn reclassify_around(&mut self, k: u32, complex_too: bool, curve: bool) {
         let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
         let mut near: Vec<u32> = self
             .faces(k)
@@ -109,9 +118,17 @@ impl State<'_> {
         for v in near {
             let kind = self.kind[v as usize];
             if matches!(kind, VertexKind::Border | VertexKind::Manifold)
-                || (complex_too && kind == VertexKind::Complex)
+                || (complex_too && matches!(kind, VertexKind::Complex | VertexKind::Curve))
             {
-                self.kind[v as usize] = self.classify(v, &mut around, &mut parent, &mut classes).0;
+                let mut new = self.classify(v, &mut around, &mut parent, &mut classes).0;
+                if curve && matches!(new, VertexKind::Border | VertexKind::Rim) {
+                    if self.lock_border {
+                        new = VertexKind::Locked;
+                    } else {
+                        self.has_border = true;
+                    }
+                }
+                self.kind[v as usize] = new;
             }
         }
     }

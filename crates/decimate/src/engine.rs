@@ -67,6 +67,24 @@ fn close_holes_below_error(
     }
 }
 
+/// While [`Stage::Curves`] collapses and the run is short of its target: a collapse along a
+/// curve can leave the vertices around it manifold (their kinds are classified again), and
+/// the engine's next run costs their edges from the start.
+fn collapse_while_freed(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) {
+    while !st.reached() {
+        let collapses = st.collapses;
+        collapse(st, s, engine, report);
+        if st.collapses == collapses {
+            break;
+        }
+    }
+}
+
 /// A run down to `target` under the strict rules, then each stage of `stages` in turn while
 /// the target is not reached. A stage applies from the triangle count where the rules before
 /// it ran out, so every level above is exactly what those rules make.
@@ -123,6 +141,9 @@ fn descend<'m>(
             }
             if stage == Stage::Holes {
                 close_holes_below_error(&mut st, &mut s, options.engine, report);
+            }
+            if stage == Stage::Curves {
+                collapse_while_freed(&mut st, &mut s, options.engine, report);
             }
             // Later stages raise the level's error: pieces below it may go now.
             if let Some(bound) = pruning.filter(|_| !st.reached()) {

@@ -32,6 +32,11 @@ pub(crate) enum VertexKind {
     /// border (as a border vertex) onto another rim, complex or locked vertex, every wedge
     /// merging into a wedge of the kept vertex as a crossing vertex's do.
     Rim = 6,
+    /// Under [`crate::Stage::Curves`]: on a non-manifold curve, exactly two edges of three or
+    /// more triangles, every other edge with two, each sheet's fan at it running from one of
+    /// the two to the other (a half-disc on the curve), one wedge. Moves only along its curve
+    /// (as a border vertex along its border) onto another curve, complex or locked vertex.
+    Curve = 7,
 }
 
 /// `CAN_COLLAPSE[from][to]`: whether a `from` vertex may be merged into a `to` vertex.
@@ -43,26 +48,33 @@ pub(crate) enum VertexKind {
 /// A rim vertex (under [`crate::Stage::Rims`] only) is a complex vertex that may move: whatever
 /// could land on it as a complex vertex still may, and it goes onto rim, complex or locked
 /// vertices only, so that the kept vertex stays a multi-wedge border vertex.
-pub(crate) const CAN_COLLAPSE: [[bool; 7]; 7] = {
+/// A curve vertex (under [`crate::Stage::Curves`] only) is likewise a complex vertex that may
+/// move: whatever could land on it as a complex vertex still may, and it goes onto curve,
+/// complex or locked vertices only, so that the kept vertex stays on the curve (and, as
+/// anything that goes onto complex vertices, onto rim vertices, which no non-manifold edge
+/// reaches).
+pub(crate) const CAN_COLLAPSE: [[bool; 8]; 8] = {
     const T: bool = true;
     const F: bool = false;
     [
-        // to: Manifold Border Seam Complex Locked Crossing Rim
-        [T, T, T, T, T, T, T], // Manifold
-        [F, T, F, T, T, F, T], // Border
-        [F, F, T, T, T, F, T], // Seam
-        [F, F, F, F, F, F, F], // Complex
-        [F, F, F, F, F, F, F], // Locked
-        [F, F, F, T, T, T, T], // Crossing
-        [F, F, F, T, T, F, T], // Rim
+        // to: Manifold Border Seam Complex Locked Crossing Rim Curve
+        [T, T, T, T, T, T, T, T], // Manifold
+        [F, T, F, T, T, F, T, T], // Border
+        [F, F, T, T, T, F, T, T], // Seam
+        [F, F, F, F, F, F, F, F], // Complex
+        [F, F, F, F, F, F, F, F], // Locked
+        [F, F, F, T, T, T, T, T], // Crossing
+        [F, F, F, T, T, F, T, T], // Rim
+        [F, F, F, T, T, F, T, T], // Curve
     ]
 };
 
 /// The kind of edge a moving vertex of each kind must travel along, if any: a border vertex
 /// only along a boundary edge (else it would cut across the hole or pull the outline inwards),
 /// a seam vertex only along a seam edge (else the seam would tear).
-/// A rim vertex, like a border vertex, only along a boundary edge.
-pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 7] = [
+/// A rim vertex, like a border vertex, only along a boundary edge; a curve vertex only along
+/// one of its two non-manifold edges.
+pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 8] = [
     None,
     Some(EdgeKind::Boundary),
     Some(EdgeKind::Seam),
@@ -70,6 +82,7 @@ pub(crate) const REQUIRED_EDGE: [Option<EdgeKind>; 7] = [
     None,
     None,
     Some(EdgeKind::Boundary),
+    Some(EdgeKind::NonManifold),
 ];
 
 /// The kinds of edge the rules care about.
@@ -79,6 +92,8 @@ pub(crate) enum EdgeKind {
     Boundary,
     /// Two triangles whose corners at the moving vertex have different wedges or materials.
     Seam,
+    /// Three or more triangles.
+    NonManifold,
 }
 
 impl VertexKind {
@@ -142,5 +157,22 @@ mod tests {
             assert!(!CAN_COLLAPSE[rim][to.index()]);
         }
         assert_eq!(REQUIRED_EDGE[rim], Some(EdgeKind::Boundary));
+    }
+
+    #[test]
+    fn curve_vertices_land_where_complex_ones_did_and_stay_on_their_curve() {
+        let (curve, complex) = (VertexKind::Curve.index(), VertexKind::Complex.index());
+        for (from, row) in CAN_COLLAPSE.iter().enumerate() {
+            assert_eq!(row[curve], row[complex] || from == curve);
+        }
+        for to in [
+            VertexKind::Manifold,
+            VertexKind::Border,
+            VertexKind::Seam,
+            VertexKind::Crossing,
+        ] {
+            assert!(!CAN_COLLAPSE[curve][to.index()]);
+        }
+        assert_eq!(REQUIRED_EDGE[curve], Some(EdgeKind::NonManifold));
     }
 }

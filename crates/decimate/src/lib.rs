@@ -187,36 +187,48 @@ pub enum Stage {
     /// of them (the link condition refuses both otherwise). The boundary planes of the quadrics
     /// price both, so the cheap ones come first.
     Border,
+    /// Vertices on a non-manifold curve (exactly two edges of three or more triangles, every
+    /// sheet's fan at it running from one of those edges to the other, one wedge) may move
+    /// along the curve onto the next vertex of the curve (or a complex or locked one), as a
+    /// border vertex moves along its border: the link condition holds on every sheet meeting
+    /// at the edge, every moved face passes the flip and quality checks, and constraint
+    /// planes through the curve's edges (as on borders) keep the curve where it is. Fins and
+    /// overlapping flaps hanging on an edge of a surface shrink along it and vanish; the
+    /// vertices a collapse leaves manifold are freed. Curve ends and junctions stay.
+    Curves,
 }
 
 impl Stage {
     /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
     /// bend but stay on their charts), then pruning and closing holes (pieces and holes below
     /// the level's error are invisible at that level), then other placements where the optimal
-    /// one turns a face over, then rims (seams ending on a border give way there too). None
-    /// loosens a geometric check; [`Stage::ALL`] adds those.
-    pub const AUTO: [Stage; 5] = [
+    /// one turns a face over, then rims (seams ending on a border give way there too), then
+    /// non-manifold curves (last, so that every level the earlier stages reach stays theirs).
+    /// None loosens a geometric check; [`Stage::ALL`] adds those.
+    pub const AUTO: [Stage; 6] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
+        Stage::Curves,
     ];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then the flip
     /// limit, then borders (holes and outlines change last).
-    pub const ALL: [Stage; 7] = [
+    pub const ALL: [Stage; 8] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
+        Stage::Curves,
         Stage::Turn,
         Stage::Border,
     ];
 
     /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
-    /// `"place"`, `"rims"`, `"turn"`, `"border"`.
+    /// `"place"`, `"rims"`, `"curves"`, `"turn"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
@@ -224,6 +236,7 @@ impl Stage {
             Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
+            Stage::Curves => "curves",
             Stage::Turn => "turn",
             Stage::Border => "border",
         }

@@ -83,6 +83,55 @@ impl State<'_> {
         sum
     }
 
+    /// Under [`crate::Stage::Curves`]: every live vertex on an edge of three or more triangles
+    /// gets, for each such edge and each triangle on it, the plane through the edge
+    /// perpendicular to the triangle, weighted as a boundary edge's plane
+    /// ([`State::vertex_quadric`]), so that moving the curve off its line costs as moving a
+    /// border off its outline does. In parallel, each vertex's planes summed in the order of
+    /// its triangle edges.
+    pub(crate) fn add_curve_planes(&mut self, boundary_weight: f64) {
+        if boundary_weight <= 0.0 {
+            return;
+        }
+        let added: Vec<Option<Quadric>> = (0..self.pos.len() as u32)
+            .into_par_iter()
+            .map_init(Vec::new, |around, v| {
+                let mut sum = None;
+                if self.dead[v as usize] {
+                    return sum;
+                }
+                self.fan_edges(v, around);
+                for run in around.chunk_by(|a, b| a.0 == b.0) {
+                    if run.len() <= 2 {
+                        continue;
+                    }
+                    let (pv, px) = (self.pos[v as usize], self.pos[run[0].0 as usize]);
+                    let edge = px - pv;
+                    for &(_, f, _) in run {
+                        let [a, b, c] = self.tris[f as usize].map(|x| self.pos[x as usize]);
+                        let unit = cross(a, b, c).normalize_or_zero();
+                        let m = edge.cross(unit).normalize_or_zero();
+                        if m == DVec3::ZERO {
+                            continue;
+                        }
+                        sum.get_or_insert_with(Quadric::default)
+                            .add(&Quadric::from_plane(
+                                m,
+                                -m.dot(pv),
+                                boundary_weight * boundary_edge_weight(edge.length()),
+                            ));
+                    }
+                }
+                sum
+            })
+            .collect();
+        for (q, a) in self.quadric.iter_mut().zip(&added) {
+            if let Some(a) = a {
+                q.add(a);
+            }
+        }
+    }
+
     pub(crate) fn classify_all(&mut self, o: &SimplifyOptions) {
         self.kind = (0..self.pos.len() as u32)
             .into_par_iter()
@@ -139,7 +188,10 @@ impl State<'_> {
             }
             x
         }
-        let (mut border_edges, mut seam_edges, mut broken) = (0, 0, false);
+        let (mut border_edges, mut seam_edges, mut misoriented) = (0, 0, false);
+        // The first entries of the runs of `around` on edges of three or more triangles.
+        let mut curve_edges = [usize::MAX; 3];
+        let mut curve_count = 0;
         let mut i = 0;
         while i < around.len() {
             let mut j = i + 1;
@@ -151,27 +203,42 @@ impl State<'_> {
                 2 => {
                     let (f1, f2) = (around[i].1, around[i + 1].1);
                     // Consistent orientation: one triangle runs v → x, the other x → v.
-                    broken |= around[i].2 == around[i + 1].2;
+                    misoriented |= around[i].2 == around[i + 1].2;
                     let (r1, r2) = (root(parent, f1), root(parent, f2));
                     parent[r1.max(r2) as usize] = r1.min(r2);
                     if self.class(faces[f1 as usize], v) != self.class(faces[f2 as usize], v) {
                         seam_edges += 1;
                     }
                 }
-                _ => broken = true,
+                _ => {
+                    if curve_count < curve_edges.len() {
+                        curve_edges[curve_count] = i;
+                    }
+                    curve_count += 1;
+                }
             }
             i = j;
         }
         let fans = (0..faces.len() as u32)
             .filter(|&x| root(parent, x) == x)
             .count();
-        if broken || fans != 1 {
-            return (VertexKind::Complex, true);
-        }
         classes.clear();
         classes.extend(faces.iter().map(|&f| self.class(f, v)));
         classes.sort_unstable();
         classes.dedup();
+        if misoriented || curve_count > 0 || fans != 1 {
+            let curve = self.curves
+                && curve_count == 2
+                && border_edges == 0
+                && !misoriented
+                && classes.len() == 1
+                && Self::fans_span_curve(around, parent, curve_edges[0], curve_edges[1], fans);
+            return if curve {
+                (VertexKind::Curve, false)
+            } else {
+                (VertexKind::Complex, true)
+            };
+        }
         let kind = match (border_edges, classes.len(), seam_edges) {
             (0, 1, _) => VertexKind::Manifold,
             (0, _, _) if self.permissive => VertexKind::Crossing,
@@ -181,6 +248,41 @@ impl State<'_> {
             _ => VertexKind::Complex,
         };
         (kind, kind == VertexKind::Complex && classes.len() == 1)
+    }
+
+    /// Whether every one of a vertex's `fans` (the roots of `parent` over its local triangles)
+    /// holds exactly one triangle of each of its two non-manifold edges, whose runs start at
+    /// `a` and `b` in `around` (see [`State::classify`]): each sheet at the vertex is a
+    /// half-disc from one edge of the curve to the other.
+    fn fans_span_curve(
+        around: &[(u32, u32, bool)],
+        parent: &mut [u32],
+        a: usize,
+        b: usize,
+        fans: usize,
+    ) -> bool {
+        fn root(p: &[u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                x = p[x as usize];
+            }
+            x
+        }
+        let run = |start: usize| {
+            around[start..]
+                .iter()
+                .take_while(move |e| e.0 == around[start].0)
+        };
+        if run(a).count() != fans || run(b).count() != fans {
+            return false;
+        }
+        // Each fan's root once along the first edge and once along the second.
+        let roots = |start: usize| {
+            let mut r: Vec<u32> = run(start).map(|e| root(parent, e.1)).collect();
+            r.sort_unstable();
+            r.dedup();
+            r.len()
+        };
+        roots(a) == fans && roots(b) == fans
     }
 
     pub(crate) fn init_attributes(&mut self, o: &SimplifyOptions) {

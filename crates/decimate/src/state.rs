@@ -104,6 +104,10 @@ pub(crate) struct State<'m> {
     pub(crate) hole_bound_sq: Option<f64>,
     /// The holes closed so far.
     pub(crate) closed_holes: usize,
+    /// Whether vertices on non-manifold curves may move along them ([`crate::Stage::Curves`]).
+    pub(crate) curves: bool,
+    /// [`crate::SimplifyOptions::lock_border`].
+    pub(crate) lock_border: bool,
 }
 
 /// A disconnected component of the live mesh (see [`State::pieces`]).
@@ -201,6 +205,8 @@ impl<'m> State<'m> {
             pruned: crate::Pruned::default(),
             hole_bound_sq: None,
             closed_holes: 0,
+            curves: false,
+            lock_border: o.lock_border,
             pos,
             turned,
             live_twins: twins.twins.len(),
@@ -317,6 +323,24 @@ impl<'m> State<'m> {
         }
     }
 
+    /// From now on vertices on non-manifold curves may move along them ([`crate::Stage::Curves`]):
+    /// every vertex is classified again, and every vertex on an edge of three or more
+    /// triangles gets the constraint planes of those edges ([`State::add_curve_planes`]).
+    /// False, and nothing changed, when no vertex is a curve vertex.
+    fn go_curves(&mut self, o: &SimplifyOptions) -> bool {
+        let before = (self.kind.clone(), self.has_border);
+        self.curves = true;
+        self.classify_all(o);
+        if self.kind.contains(&VertexKind::Curve) {
+            self.add_curve_planes(o.boundary_weight as f64);
+            true
+        } else {
+            self.curves = false;
+            (self.kind, self.has_border) = before;
+            false
+        }
+    }
+
     /// Every surviving input triangle in input order, with its input winding: its index, its
     /// positions and its wedges (its positions again without attributes). A twin follows its
     /// primary ([`crate::twins`]).
@@ -393,6 +417,7 @@ impl<'m> State<'m> {
                 relaxed
             }
             Stage::Rims => !self.rims && self.attr.is_some() && self.go_rims(o),
+            Stage::Curves => !self.curves && self.go_curves(o),
             Stage::Prune => false,
         }
     }

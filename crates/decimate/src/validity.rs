@@ -85,6 +85,10 @@ fn quality_of([a, b, c]: [DVec3; 3], cross_length: f64) -> f64 {
     }
 }
 
+/// The most triangles an edge of a non-manifold curve may hold for a vertex to move along it
+/// ([`crate::Stage::Curves`]).
+const MAX_SHEETS: usize = 8;
+
 /// Up to this many neighbour entries of the kept vertex, the link condition looks them up in a
 /// list (a few cache lines); beyond, in a per-position mark array.
 const MAX_LISTED_NEIGHBOURS: usize = 48;
@@ -153,6 +157,49 @@ impl State<'_> {
             }
         }
         first
+    }
+
+    /// The link condition on every sheet of a collapse `r → k` along a non-manifold curve: for
+    /// each triangle on the edge, the neighbours of `r` in `r`'s fan through it and those of
+    /// `k` in `k`'s fan through it (fans walked over two-triangle edges) share only the
+    /// triangle's apex. Else the collapse would pinch that sheet or change its genus, though
+    /// the neighbour shows up as another sheet's apex in the link condition over all of them.
+    fn sheets_hold(&self, r: u32, k: u32) -> bool {
+        let (mut near_r, mut near_k) = (Vec::new(), Vec::new());
+        self.faces(r).iter().all(|&f| {
+            let t = self.tris[f as usize];
+            if !t.contains(&k) {
+                return true;
+            }
+            let apex = t[3 - slot(&t, r) - slot(&t, k)];
+            self.fan_through(r, f, apex, &mut near_r);
+            self.fan_through(k, f, apex, &mut near_k);
+            !near_r
+                .iter()
+                .any(|x| *x != apex && *x != k && near_k.contains(x))
+        })
+    }
+
+    /// The far vertices of `v`'s fan through triangle `f`, walked from `f` across its edge
+    /// `(v, x)` over edges of two triangles until an edge of one or of more than two (or back
+    /// at `f`), into `out`.
+    fn fan_through(&self, v: u32, f: u32, x: u32, out: &mut Vec<u32>) {
+        out.clear();
+        out.push(x);
+        let (mut g, mut x) = (f, x);
+        for _ in 0..self.faces(v).len() {
+            let (count, ef) = self.edge_faces(v, x);
+            if count != 2 {
+                return;
+            }
+            g = if ef[0] == g { ef[1] } else { ef[0] };
+            if g == f {
+                return;
+            }
+            let t = self.tris[g as usize];
+            x = t[3 - slot(&t, v) - slot(&t, x)];
+            out.push(x);
+        }
     }
 
     /// Whether `r`, `k` and `c` bound a hole of three edges that collapsing `r → k` closes
@@ -244,12 +291,12 @@ impl State<'_> {
         s.faces_k.clear();
         s.faces_k.extend_from_slice(self.faces(k));
         // The triangles on the edge and their apexes.
-        let mut apex = [DEAD; 2];
+        let mut apex = [DEAD; MAX_SHEETS];
         let (mut shared, mut removed) = (0, 0);
         for &f in &s.faces_r {
             let t = self.tris[f as usize];
             if t.contains(&k) {
-                if shared < 2 {
+                if shared < MAX_SHEETS {
                     apex[shared] = t[3 - slot(&t, r) - slot(&t, k)];
                 }
                 shared += 1;
@@ -266,8 +313,9 @@ impl State<'_> {
             return Err(Refusal::Error);
         }
         // The last triangles of a component stay; more than two triangles on the edge make it
-        // non-manifold.
-        if shared > 2 {
+        // non-manifold: only a curve vertex moves along such an edge (`Stage::Curves`).
+        let along_curve = shared > 2;
+        if along_curve && (self.kind[r as usize] != VertexKind::Curve || shared > MAX_SHEETS) {
             return Err(Refusal::Invalid(Blocker::NonManifold));
         }
         if s.faces_r.len() + s.faces_k.len() == 2 * shared {
@@ -339,6 +387,9 @@ impl State<'_> {
                     return Err(Refusal::Invalid(Blocker::WedgePairing));
                 }
             }
+        }
+        if along_curve && !self.sheets_hold(r, k) {
+            return Err(Refusal::Invalid(Blocker::LinkCondition));
         }
         if plan.at != At::Keep {
             for &f in &s.faces_k {
@@ -430,6 +481,7 @@ impl State<'_> {
             match self.kind[v as usize] {
                 VertexKind::Seam | VertexKind::Crossing => Blocker::Seam,
                 VertexKind::Border | VertexKind::Rim => Blocker::Border,
+                VertexKind::Curve => Blocker::NonManifold,
                 VertexKind::Locked => Blocker::Locked,
                 VertexKind::Manifold => Blocker::WedgePairing,
                 VertexKind::Complex => {

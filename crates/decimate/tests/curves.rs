@@ -1,0 +1,375 @@
+//! `Stage::Curves`: vertices on a non-manifold curve move along it. Two shapes built here: a
+//! "book" of three curved pages meeting along a quarter circle (every spine edge has three
+//! triangles), and a grid with flaps lying on it (a triangle over two edges of the grid,
+//! as scanned meshes repaired by hole filling have them). The rules without the stage pin
+//! every vertex of the curves; with it the runs reach the target, the spine stays on its arc,
+//! each page stays a manifold disc facing the way it did, the flaps vanish, and the outputs do
+//! not depend on the thread count.
+
+use curvlod_decimate::{
+    simplify, Blocker, Engine, Simplified, SimplifyOptions, Stage, StopReason, Target,
+};
+use curvlod_mesh::{Mesh, Vec3};
+use glam::DVec3;
+
+mod support;
+use support::on_threads;
+
+const ENGINES: [Engine; 2] = [Engine::Greedy, Engine::Passes];
+
+/// Segments of the spine, rows of each page, the pages' angles around the spine.
+const SPINE: usize = 16;
+const ROWS: usize = 6;
+const PAGES: [f64; 3] = [
+    0.0,
+    2.0 * std::f64::consts::PI / 3.0,
+    4.0 * std::f64::consts::PI / 3.0,
+];
+const QUARTER: f64 = std::f64::consts::FRAC_PI_2;
+
+/// The spine's point at angle `t`: the unit circle in the plane z = 0.
+fn spine(t: f64) -> DVec3 {
+    DVec3::new(t.cos(), t.sin(), 0.0)
+}
+
+/// Page `p`'s direction away from the spine at `t`.
+fn away(p: usize, t: f64) -> DVec3 {
+    PAGES[p].cos() * spine(t) + PAGES[p].sin() * DVec3::Z
+}
+
+/// Page `p`'s normal at `t`, as the book's triangles wind it.
+fn page_normal(p: usize, t: f64) -> DVec3 {
+    let tangent = DVec3::new(-t.sin(), t.cos(), 0.0);
+    tangent.cross(away(p, t))
+}
+
+/// Three pages of `SPINE × ROWS` quads along the quarter circle, each `0.5` wide, sharing the
+/// spine's vertices.
+fn book() -> Mesh {
+    let t = |i: usize| QUARTER * i as f64 / SPINE as f64;
+    let mut positions: Vec<Vec3> = (0..=SPINE).map(|i| spine(t(i)).as_vec3()).collect();
+    let mut triangles = Vec::new();
+    for p in 0..PAGES.len() {
+        let first = positions.len() as u32;
+        for i in 0..=SPINE {
+            for j in 1..=ROWS {
+                let s = 0.5 * j as f64 / ROWS as f64;
+                positions.push((spine(t(i)) + s * away(p, t(i))).as_vec3());
+            }
+        }
+        let at = |i: usize, j: usize| -> u32 {
+            if j == 0 {
+                i as u32
+            } else {
+                first + (i * ROWS + j - 1) as u32
+            }
+        };
+        for i in 0..SPINE {
+            for j in 0..ROWS {
+                let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+    }
+    Mesh::from_triangles(positions, triangles).unwrap()
+}
+
+/// The page a triangle of the book lies on, by the angle of its centroid around the spine, and
+/// the spine's angle there.
+fn page_of(m: &Mesh, f: usize) -> (usize, f64) {
+    let [a, b, c] = m.triangle_positions(f).map(|p| p.as_dvec3());
+    let centroid = (a + b + c) / 3.0;
+    let t = centroid.y.atan2(centroid.x);
+    let off = centroid - spine(t);
+    let phi = off.z.atan2(off.dot(spine(t)));
+    let gap = |p: usize| {
+        let d = (phi - PAGES[p]).rem_euclid(std::f64::consts::TAU);
+        d.min(std::f64::consts::TAU - d)
+    };
+    let p = (0..PAGES.len())
+        .min_by(|&x, &y| gap(x).total_cmp(&gap(y)))
+        .unwrap();
+    (p, t)
+}
+
+/// The edges of three or more triangles and the positions on them.
+fn nonmanifold_vertices(m: &Mesh) -> Vec<u32> {
+    let mut edges = std::collections::BTreeMap::new();
+    for t in m.triangles() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let mut out: Vec<u32> = edges
+        .iter()
+        .filter(|e| *e.1 > 2)
+        .flat_map(|(&(a, b), _)| [a, b])
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+fn options(engine: Engine, ratio: f32, ladder: Vec<Stage>) -> SimplifyOptions {
+    SimplifyOptions::default()
+        .with_engine(engine)
+        .with_target(Target::Ratio(ratio))
+        .with_ladder(ladder)
+}
+
+/// The ladder before `Stage::Curves` existed, and with it.
+fn ladders() -> (Vec<Stage>, Vec<Stage>) {
+    let before: Vec<Stage> = Stage::AUTO
+        .iter()
+        .copied()
+        .filter(|&s| s != Stage::Curves)
+        .collect();
+    (before, Stage::AUTO.to_vec())
+}
+
+fn run(m: &Mesh, o: &SimplifyOptions) -> Simplified {
+    simplify(m, o).unwrap()
+}
+
+#[test]
+fn the_default_ladder_ends_with_curves() {
+    assert_eq!(Stage::AUTO.last(), Some(&Stage::Curves));
+    assert!(Stage::ALL.contains(&Stage::Curves));
+    assert_eq!(Stage::Curves.name(), "curves");
+}
+
+#[test]
+fn a_book_of_three_pages_reaches_its_target_along_its_spine_and_keeps_its_pages() {
+    let m = book();
+    let (before, after) = ladders();
+    for engine in ENGINES {
+        let ratio = 0.05;
+        let target = curvlod_decimate::target_triangles(Target::Ratio(ratio), m.triangle_count());
+        // Without the stage every spine vertex is pinned: each of the 16 spine edges keeps a
+        // triangle on each of the three pages.
+        let old = run(&m, &options(engine, ratio, before.clone()));
+        assert!(old.report.triangles >= 3 * SPINE, "{:?}", old.report);
+        assert_eq!(old.report.stop, StopReason::NothingCollapsible);
+        // Every spine edge is one the rules forbid for its non-manifold topology.
+        assert!(
+            old.report.blocked.get(Blocker::NonManifold) >= SPINE,
+            "{:?}",
+            old.report.blocked
+        );
+        let new = run(&m, &options(engine, ratio, after.clone()));
+        let r = &new.report;
+        // On it, or just above it: a collapse along the spine removes three triangles.
+        assert!(
+            (target..=target + 2).contains(&r.triangles),
+            "{engine:?} {r:?}"
+        );
+        assert_eq!(r.relaxed.last().map(|x| x.stage), Some(Stage::Curves));
+        let out = &new.mesh;
+        // The spine: its vertices on the arc (the two ends stay where they were), and the arc
+        // never far from the spine's polyline.
+        let on_spine = nonmanifold_vertices(out);
+        assert!(
+            on_spine.len() >= 2 && on_spine.len() < SPINE + 1,
+            "{on_spine:?}"
+        );
+        let p = out.positions();
+        let off_arc = |q: DVec3| {
+            let radial = (q.x * q.x + q.y * q.y).sqrt();
+            ((radial - 1.0).powi(2) + q.z * q.z).sqrt()
+        };
+        let worst = on_spine
+            .iter()
+            .map(|&v| off_arc(p[v as usize].as_dvec3()))
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 5e-3,
+            "{engine:?}: a spine vertex {worst} off the arc"
+        );
+        for end in [spine(0.0), spine(QUARTER)] {
+            assert!(
+                on_spine
+                    .iter()
+                    .any(|&v| p[v as usize].as_dvec3().distance(end) < 1e-6),
+                "{engine:?}: the spine's end {end} moved"
+            );
+        }
+        let mut angles: Vec<f64> = on_spine
+            .iter()
+            .map(|&v| p[v as usize].y.atan2(p[v as usize].x) as f64)
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        let widest = angles.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        // A chord of angle `w` is 1 − cos(w / 2) from the arc at its middle.
+        let sag = 1.0 - (widest / 2.0).cos();
+        assert!(
+            sag < 0.02,
+            "{engine:?}: the spine cuts {sag} inside its arc"
+        );
+        // Each page: a manifold disc, every triangle facing the way the page's input did.
+        let mut pages: Vec<Vec<[u32; 3]>> = vec![Vec::new(); PAGES.len()];
+        for f in 0..out.triangle_count() {
+            let (page, t) = page_of(out, f);
+            let n = out.face_cross(f).normalize();
+            assert!(
+                n.dot(page_normal(page, t)) > 0.5,
+                "{engine:?}: triangle {f} of page {page} turned"
+            );
+            pages[page].push(out.triangles()[f]);
+        }
+        for (page, tris) in pages.into_iter().enumerate() {
+            assert!(!tris.is_empty(), "{engine:?}: page {page} vanished");
+            let sheet = Mesh::from_triangles(p.to_vec(), tris).unwrap();
+            let t = sheet.topology_report();
+            assert_eq!(
+                (
+                    t.nonmanifold_edges,
+                    t.nonmanifold_vertices,
+                    t.misoriented_edges
+                ),
+                (0, 0, 0),
+                "{engine:?}: page {page} {t:?}"
+            );
+            assert_eq!(
+                (t.components, t.boundary_loops),
+                (1, 1),
+                "{engine:?}: {t:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_book_comes_out_the_same_on_one_thread_and_on_four() {
+    let m = book();
+    for engine in ENGINES {
+        for ratio in [0.05, 0.02] {
+            let o = options(engine, ratio, Stage::AUTO.to_vec());
+            let one = on_threads(1, || run(&m, &o));
+            let four = on_threads(4, || run(&m, &o));
+            assert_eq!(one.mesh, four.mesh, "{engine:?} {ratio}");
+            assert_eq!(one.record, four.record, "{engine:?} {ratio}");
+        }
+    }
+}
+
+/// The height of the flapped grid at `(x, y)`: a gentle bump.
+fn height(x: f64, y: f64) -> f64 {
+    0.05 * (3.0 * x).sin() * (2.0 * y).cos()
+}
+
+/// A grid of `n × n` quads over the unit square (each split along its `(i + 1, j)–(i, j + 1)`
+/// diagonal), with a flap `(i, j), (i + 1, j), (i + 1, j + 1)` on every fourth quad inside:
+/// the flap's two grid edges hold three triangles, its third edge is a border.
+fn flapped_grid(n: usize) -> (Mesh, usize) {
+    let at = |i: usize, j: usize| (i * (n + 1) + j) as u32;
+    let mut positions = Vec::new();
+    for i in 0..=n {
+        for j in 0..=n {
+            let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
+            positions.push(Vec3::new(x as f32, y as f32, height(x, y) as f32));
+        }
+    }
+    let mut triangles = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            triangles.push([at(i, j), at(i + 1, j), at(i, j + 1)]);
+            triangles.push([at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    let mut flaps = 0;
+    for i in (2..n - 2).step_by(4) {
+        for j in (2..n - 2).step_by(4) {
+            triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            flaps += 1;
+        }
+    }
+    (Mesh::from_triangles(positions, triangles).unwrap(), flaps)
+}
+
+#[test]
+fn flaps_on_a_grid_vanish_and_the_grid_reaches_its_target_as_a_manifold() {
+    let (m, flaps) = flapped_grid(24);
+    assert_eq!(flaps, 25);
+    assert_eq!(m.topology_report().nonmanifold_edges, 2 * flaps);
+    let (before, after) = ladders();
+    for engine in ENGINES {
+        let ratio = 0.02;
+        let target = curvlod_decimate::target_triangles(Target::Ratio(ratio), m.triangle_count());
+        let old = run(&m, &options(engine, ratio, before.clone()));
+        // Three pinned vertices per flap.
+        assert!(old.report.triangles > 2 * target, "{:?}", old.report);
+        assert_eq!(old.report.blocked.dominant(), Some(Blocker::NonManifold));
+        let new = run(&m, &options(engine, ratio, after.clone()));
+        let r = &new.report;
+        assert!(
+            r.triangles == target || r.triangles == target + 1,
+            "{engine:?} {r:?}"
+        );
+        let t = new.mesh.topology_report();
+        assert_eq!(
+            (
+                t.nonmanifold_edges,
+                t.nonmanifold_vertices,
+                t.misoriented_edges
+            ),
+            (0, 0, 0),
+            "{engine:?} {t:?}"
+        );
+        assert_eq!((t.components, t.boundary_loops), (1, 1), "{engine:?} {t:?}");
+        for f in 0..new.mesh.triangle_count() {
+            assert!(
+                new.mesh.face_cross(f).z > 0.0,
+                "{engine:?}: {f} turned over"
+            );
+        }
+        // Every vertex stays on the bump (it is nearly flat: the kept places lie on it, and
+        // an optimum off it by more than this would show a moved flap or a fold).
+        let worst = new
+            .mesh
+            .positions()
+            .iter()
+            .map(|p| (p.z as f64 - height(p.x as f64, p.y as f64)).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.02, "{engine:?}: a vertex {worst} off the surface");
+        let o = options(engine, ratio, after.clone());
+        let one = on_threads(1, || run(&m, &o));
+        let four = on_threads(4, || run(&m, &o));
+        assert_eq!(one.mesh, four.mesh, "{engine:?}");
+        assert_eq!(one.record, four.record, "{engine:?}");
+    }
+}
+
+#[test]
+fn a_membrane_across_a_tube_stays_and_the_tube_is_never_pinched() {
+    // A torus of triangular cross-section with a triangle across it, over the first ring: each
+    // ring edge has the membrane and two tube triangles, every ring vertex is a curve vertex.
+    // A collapse along a ring edge passes the link condition over all the triangles (the
+    // third ring vertex is the membrane's apex) but not on the tube's sheet, where it would
+    // pinch the ring's other two edges into one edge of four triangles.
+    let torus = curvlod_mesh::shapes::torus(1.0, 0.3, 24, 3);
+    let mut triangles = torus.triangles().to_vec();
+    triangles.push([0, 1, 2]);
+    let m = Mesh::from_triangles(torus.positions().to_vec(), triangles).unwrap();
+    assert_eq!(m.topology_report().nonmanifold_edges, 3);
+    for engine in ENGINES {
+        let out = run(&m, &options(engine, 0.02, Stage::AUTO.to_vec()));
+        let mut edges = std::collections::BTreeMap::new();
+        for t in out.mesh.triangles() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        assert!(edges.values().all(|&n| n <= 3), "{engine:?}: {edges:?}");
+        let t = out.mesh.topology_report();
+        assert_eq!(t.nonmanifold_edges, 3, "{engine:?}: {t:?}");
+        // The membrane's corners, where they were.
+        let corners: Vec<Vec3> = nonmanifold_vertices(&out.mesh)
+            .iter()
+            .map(|&v| out.mesh.positions()[v as usize])
+            .collect();
+        assert_eq!(corners, m.positions()[..3].to_vec(), "{engine:?}");
+    }
+}
