@@ -75,8 +75,9 @@ pub struct LodFlags {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
     pub seams: super::SeamsArg,
     /// The escalation ladder for the levels the rules so far cannot reach, stages separated
-    /// by commas, tried in order (default: `seams,prune,place,rims` under `--seams auto`, none
-    /// otherwise; `seams,prune,place,rims,turn,border` is every stage).
+    /// by commas, tried in order (default: `seams,prune,holes,place,rims,curves` under
+    /// `--seams auto`, none otherwise; `seams,prune,holes,place,rims,curves,turn,border` is
+    /// every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,
     /// Also write each level as its own GLB, OUT_LOD<k>.glb.

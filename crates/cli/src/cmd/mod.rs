@@ -72,6 +72,8 @@ pub enum StageArg {
     Place,
     /// Border vertices on a seam may move along their border, their wedges merging.
     Rims,
+    /// Vertices on a non-manifold curve may move along it (fins and flaps shrink away).
+    Curves,
     /// Only collapses that turn a face over are refused (not those turning it by 60°).
     Turn,
     /// Border vertices may leave their border; holes of three edges may close.
@@ -86,6 +88,7 @@ impl From<StageArg> for curvlod_decimate::Stage {
             StageArg::Holes => curvlod_decimate::Stage::Holes,
             StageArg::Place => curvlod_decimate::Stage::Place,
             StageArg::Rims => curvlod_decimate::Stage::Rims,
+            StageArg::Curves => curvlod_decimate::Stage::Curves,
             StageArg::Turn => curvlod_decimate::Stage::Turn,
             StageArg::Border => curvlod_decimate::Stage::Border,
         }
