@@ -241,8 +241,9 @@ impl State<'_> {
         } else if let Some(attr) = &self.attr {
             if count > 2 {
                 // Along a non-manifold curve (`Stage::Curves`): every sheet's triangle on the
-                // edge pairs the removed wedge (a curve vertex has one) with a kept wedge, and
-                // they must all be the same one.
+                // edge pairs the removed vertex's wedge in that sheet (a curve vertex has one
+                // per sheet) with the kept vertex's wedge there; a removed wedge must go to
+                // one kept wedge.
                 for &f in self.faces(remove) {
                     let s = &self.tris[f as usize];
                     if !s.contains(&keep) {
@@ -252,11 +253,14 @@ impl State<'_> {
                         self.corners[f as usize][slot(s, remove)],
                         self.corners[f as usize][slot(s, keep)],
                     ];
-                    if npairs == 0 {
-                        pairs[0] = pair;
-                        npairs = 1;
-                    } else if pairs[0] != pair {
-                        return None;
+                    match pairs[..npairs].iter().find(|p| p[0] == pair[0]) {
+                        Some(p) if *p == pair => {}
+                        Some(_) => return None,
+                        None if npairs == MAX_PAIRS => return None,
+                        None => {
+                            pairs[npairs] = pair;
+                            npairs += 1;
+                        }
                     }
                 }
             } else {

@@ -34,8 +34,9 @@ pub(crate) enum VertexKind {
     Rim = 6,
     /// Under [`crate::Stage::Curves`]: on a non-manifold curve, exactly two edges of three or
     /// more triangles, every other edge with two, each sheet's fan at it running from one of
-    /// the two to the other (a half-disc on the curve), one wedge. Moves only along its curve
-    /// (as a border vertex along its border) onto another curve, complex or locked vertex.
+    /// the two to the other (a half-disc on the curve), one wedge per sheet. Moves only along
+    /// its curve (as a border vertex along its border) onto another curve, complex or locked
+    /// vertex, each sheet's wedge merging into the kept vertex's wedge in that sheet.
     Curve = 7,
 }
 

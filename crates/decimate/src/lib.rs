@@ -188,7 +188,8 @@ pub enum Stage {
     /// price both, so the cheap ones come first.
     Border,
     /// Vertices on a non-manifold curve (exactly two edges of three or more triangles, every
-    /// sheet's fan at it running from one of those edges to the other, one wedge) may move
+    /// sheet's fan at it running from one of those edges to the other, one wedge per sheet,
+    /// each sheet's wedge merging with the kept vertex's wedge in that sheet) may move
     /// along the curve onto the next vertex of the curve (or a complex or locked one), as a
     /// border vertex moves along its border: the link condition holds on every sheet meeting
     /// at the edge, every moved face passes the flip and quality checks, and constraint

@@ -231,8 +231,8 @@ impl State<'_> {
                 && curve_count == 2
                 && border_edges == 0
                 && !misoriented
-                && classes.len() == 1
-                && Self::fans_span_curve(around, parent, curve_edges[0], curve_edges[1], fans);
+                && Self::fans_span_curve(around, parent, curve_edges[0], curve_edges[1], fans)
+                && self.one_class_per_fan(v, faces, parent);
             return if curve {
                 (VertexKind::Curve, false)
             } else {
@@ -283,6 +283,23 @@ impl State<'_> {
             r.len()
         };
         roots(a) == fans && roots(b) == fans
+    }
+
+    /// Whether every fan of `v` (the roots of `parent` over its local triangles `faces`) has
+    /// one class (one wedge, one material): a curve vertex has one wedge per sheet at most,
+    /// each sheet's moving with it (the sheets' wedges may differ, as the normals of sheets
+    /// meeting at an angle do).
+    fn one_class_per_fan(&self, v: u32, faces: &[u32], parent: &[u32]) -> bool {
+        fn root(p: &[u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                x = p[x as usize];
+            }
+            x
+        }
+        (0..faces.len()).all(|i| {
+            let r = root(parent, i as u32) as usize;
+            self.class(faces[i], v) == self.class(faces[r], v)
+        })
     }
 
     pub(crate) fn init_attributes(&mut self, o: &SimplifyOptions) {

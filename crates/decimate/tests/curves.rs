@@ -373,3 +373,95 @@ fn a_membrane_across_a_tube_stays_and_the_tube_is_never_pinched() {
         assert_eq!(corners, m.positions()[..3].to_vec(), "{engine:?}");
     }
 }
+
+/// [`book`] with normals: one wedge per page at every spine vertex (the pages meet at an
+/// angle, so each has its own normal there), one wedge at every other vertex.
+fn book_with_normals() -> Mesh {
+    let m = book();
+    let per_page = 2 * SPINE * ROWS;
+    let spine_vertices = (SPINE + 1) as u32;
+    let n = m.vertex_count() as u32;
+    // Wedges: one per position (the spine's for page 0), then the spine's for pages 1 and 2.
+    let mut wedge_positions: Vec<u32> = (0..n).collect();
+    for _ in 1..PAGES.len() {
+        wedge_positions.extend(0..spine_vertices);
+    }
+    let wedge = |p: usize, v: u32| {
+        if v < spine_vertices && p > 0 {
+            n + (p as u32 - 1) * spine_vertices + v
+        } else {
+            v
+        }
+    };
+    let corners: Vec<[u32; 3]> = m
+        .triangles()
+        .iter()
+        .enumerate()
+        .map(|(f, t)| t.map(|v| wedge(f / per_page, v)))
+        .collect();
+    let normals: Vec<Vec3> = wedge_positions
+        .iter()
+        .enumerate()
+        .map(|(w, &v)| {
+            let q = m.positions()[v as usize].as_dvec3();
+            let page = if (w as u32) < n {
+                if v < spine_vertices {
+                    0
+                } else {
+                    ((v - spine_vertices) as usize) / ((SPINE + 1) * ROWS)
+                }
+            } else {
+                1 + (w - n as usize) / spine_vertices as usize
+            };
+            page_normal(page, q.y.atan2(q.x)).normalize().as_vec3()
+        })
+        .collect();
+    let mut parts = m.into_parts();
+    parts.wedge_positions = wedge_positions;
+    parts.corners = corners;
+    parts.attributes.normals = Some(normals);
+    Mesh::from_parts(parts).unwrap()
+}
+
+#[test]
+fn each_page_keeps_its_own_normals_along_the_spine() {
+    let m = book_with_normals();
+    for engine in ENGINES {
+        let ratio = 0.05;
+        let target = curvlod_decimate::target_triangles(Target::Ratio(ratio), m.triangle_count());
+        let out = run(&m, &options(engine, ratio, Stage::AUTO.to_vec()));
+        let r = &out.report;
+        assert!(
+            (target..=target + 2).contains(&r.triangles),
+            "{engine:?} {r:?}"
+        );
+        assert_eq!(r.relaxed.last().map(|x| x.stage), Some(Stage::Curves));
+        // No page's wedge went to another page: the three corners of every triangle carry
+        // the normals of one page (each corner's normal is nearest to that page's normal at
+        // the corner), and the triangle does not face away from them.
+        let normals = out.mesh.attributes().normals.as_ref().unwrap();
+        let positions = out.mesh.positions();
+        let wedge_positions = out.mesh.wedge_positions();
+        for f in 0..out.mesh.triangle_count() {
+            let pages = out.mesh.corners()[f].map(|w| {
+                let n = normals[w as usize].as_dvec3().normalize();
+                let q = positions[wedge_positions[w as usize] as usize];
+                let t = (q.y as f64).atan2(q.x as f64);
+                let fit = |p: usize| n.dot(page_normal(p, t).normalize());
+                let p = (0..PAGES.len())
+                    .max_by(|&x, &y| fit(x).total_cmp(&fit(y)))
+                    .unwrap();
+                assert!(fit(p) > 0.9, "{engine:?}: a normal {n} of no page");
+                (p, n)
+            });
+            assert!(
+                pages[1].0 == pages[0].0 && pages[2].0 == pages[0].0,
+                "{engine:?}: triangle {f} mixes the pages' normals {pages:?}"
+            );
+            let face = out.mesh.face_cross(f).normalize();
+            for (_, n) in pages {
+                assert!(face.dot(n) > 0.0, "{engine:?}: triangle {f} turned");
+            }
+        }
+    }
+}
