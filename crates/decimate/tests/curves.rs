@@ -167,6 +167,11 @@ fn a_book_of_three_pages_reaches_its_target_along_its_spine_and_keeps_its_pages(
         );
         assert_eq!(r.relaxed.last().map(|x| x.stage), Some(Stage::Curves));
         let out = &new.mesh;
+        assert_eq!(
+            &new.record.replay(&m, r.triangles).unwrap(),
+            out,
+            "{engine:?}"
+        );
         // The spine: its vertices on the arc (the two ends stay where they were), and the arc
         // never far from the spine's polyline.
         let on_spine = nonmanifold_vertices(out);
@@ -463,5 +468,99 @@ fn each_page_keeps_its_own_normals_along_the_spine() {
                 assert!(face.dot(n) > 0.0, "{engine:?}: triangle {f} turned");
             }
         }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// Dirty soups (many edges of three or more triangles) through every stage: no panic, no
+    /// edge of more triangles than before, and the record replays the output exactly.
+    #[test]
+    fn dirty_soups_through_every_stage_stay_valid(
+        points in proptest::collection::vec((0u8..5, 0u8..5, 0u8..3), 3..30),
+        faces in proptest::collection::vec((0usize..30, 0usize..30, 0usize..30), 1..150),
+        ratio in 0.0f32..1.0,
+        passes in proptest::bool::ANY,
+    ) {
+        let positions: Vec<Vec3> = points
+            .iter()
+            .map(|&(x, y, z)| Vec3::new(x as f32, y as f32, z as f32 * 0.5))
+            .collect();
+        let n = positions.len();
+        let triangles: Vec<[u32; 3]> = faces
+            .iter()
+            .map(|&(a, b, c)| [(a % n) as u32, (b % n) as u32, (c % n) as u32])
+            .collect();
+        let m = Mesh::from_triangles(positions, triangles).unwrap();
+        let engine = if passes { Engine::Passes } else { Engine::Greedy };
+        let out = run(&m, &options(engine, ratio, Stage::ALL.to_vec()));
+        let most = |m: &Mesh| {
+            let mut edges = std::collections::BTreeMap::new();
+            for t in m.triangles() {
+                for k in 0..3 {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    if a != b {
+                        *edges.entry((a.min(b), a.max(b))).or_insert(0usize) += 1;
+                    }
+                }
+            }
+            edges.values().copied().max().unwrap_or(0)
+        };
+        proptest::prop_assert!(out.report.triangles <= m.triangle_count());
+        proptest::prop_assert!(most(&out.mesh) <= most(&m), "{} > {}", most(&out.mesh), most(&m));
+        proptest::prop_assert_eq!(out.record.replay(&m, out.report.triangles).unwrap(), out.mesh);
+    }
+
+    /// The book shaken (every position moved by up to `shake`) and with some triangles taken
+    /// out (so that some spine vertices are curve ends or junctions of sheets of other
+    /// shapes), to targets below the 48 triangles the rules before the stage stop at: no edge
+    /// gets more triangles than before, no sheet is pinched into an edge of four, and the
+    /// record replays the output.
+    #[test]
+    fn shaken_and_holed_books_stay_valid(
+        seed in 0u32..100_000,
+        shake in 0.0f32..0.03,
+        holes in 0u32..8,
+        ratio in 0.0f32..0.08,
+        passes in proptest::bool::ANY,
+    ) {
+        let hash = |i: u32| i.wrapping_mul(2654435761) ^ seed.wrapping_mul(40503);
+        let b = book();
+        let positions: Vec<Vec3> = b
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let h = hash(i as u32);
+                let d = |k: u32| ((h >> k) & 0xff) as f32 / 255.0 - 0.5;
+                *p + shake * Vec3::new(d(0), d(8), d(16))
+            })
+            .collect();
+        let triangles: Vec<[u32; 3]> = b
+            .triangles()
+            .iter()
+            .enumerate()
+            .filter(|(f, _)| hash(*f as u32 + 7) % 64 >= holes)
+            .map(|(_, t)| *t)
+            .collect();
+        let m = Mesh::from_triangles(positions, triangles).unwrap();
+        let engine = if passes { Engine::Passes } else { Engine::Greedy };
+        let out = run(&m, &options(engine, ratio, Stage::AUTO.to_vec()));
+        let most = |m: &Mesh| {
+            let mut edges = std::collections::BTreeMap::new();
+            for t in m.triangles() {
+                for k in 0..3 {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    *edges.entry((a.min(b), a.max(b))).or_insert(0usize) += 1;
+                }
+            }
+            edges.values().copied().max().unwrap_or(0)
+        };
+        proptest::prop_assert!(most(&out.mesh) <= 3, "{}", most(&out.mesh));
+        proptest::prop_assert!(
+            out.mesh.topology_report().nonmanifold_edges <= m.topology_report().nonmanifold_edges
+        );
+        proptest::prop_assert_eq!(out.record.replay(&m, out.report.triangles).unwrap(), out.mesh);
     }
 }
