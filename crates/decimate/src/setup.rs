@@ -222,10 +222,6 @@ impl State<'_> {
         let fans = (0..faces.len() as u32)
             .filter(|&x| root(parent, x) == x)
             .count();
-        classes.clear();
-        classes.extend(faces.iter().map(|&f| self.class(f, v)));
-        classes.sort_unstable();
-        classes.dedup();
         if misoriented || curve_count > 0 || fans != 1 {
             let curve = self.curves
                 && curve_count == 2
@@ -239,6 +235,10 @@ impl State<'_> {
                 (VertexKind::Complex, true)
             };
         }
+        classes.clear();
+        classes.extend(faces.iter().map(|&f| self.class(f, v)));
+        classes.sort_unstable();
+        classes.dedup();
         let kind = match (border_edges, classes.len(), seam_edges) {
             (0, 1, _) => VertexKind::Manifold,
             (0, _, _) if self.permissive => VertexKind::Crossing,
