@@ -67,6 +67,29 @@ fn close_holes_below_error(
     }
 }
 
+/// While [`Stage::Turn`] lets faces turn further and the run is short of its target: the
+/// collapses under the normal-turn limit raised the level's error, so collapses up to the new
+/// error may turn faces further too.
+fn turn_below_error(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) {
+    while !st.reached() {
+        let bound = st.prune_bound();
+        if st.turn_bound_sq.is_some_and(|b| b >= bound) {
+            break;
+        }
+        st.turn_bound_sq = Some(bound);
+        let collapses = st.collapses;
+        collapse(st, s, engine, report);
+        if st.collapses == collapses {
+            break;
+        }
+    }
+}
+
 /// While [`Stage::Curves`] collapses and the run is short of its target: a collapse along a
 /// curve can leave the vertices around it manifold (their kinds are classified again), and
 /// the engine's next run costs their edges from the start.
@@ -141,6 +164,9 @@ fn descend<'m>(
             }
             if stage == Stage::Holes {
                 close_holes_below_error(&mut st, &mut s, options.engine, report);
+            }
+            if stage == Stage::Turn {
+                turn_below_error(&mut st, &mut s, options.engine, report);
             }
             if stage == Stage::Curves {
                 collapse_while_freed(&mut st, &mut s, options.engine, report);

@@ -72,25 +72,23 @@ fn book() -> Mesh {
             }
         }
     }
-    Mesh::from_triangles(positions, triangles).unwrap()
+    // Each page is its own material, so that the output says which page a triangle is on.
+    let materials = (0..triangles.len())
+        .map(|f| (f / (2 * SPINE * ROWS)) as u32)
+        .collect();
+    let mut parts = Mesh::from_triangles(positions, triangles)
+        .unwrap()
+        .into_parts();
+    parts.materials = materials;
+    Mesh::from_parts(parts).unwrap()
 }
 
-/// The page a triangle of the book lies on, by the angle of its centroid around the spine, and
-/// the spine's angle there.
+/// The page a triangle of the book lies on (its material), and the spine's angle at its
+/// centroid.
 fn page_of(m: &Mesh, f: usize) -> (usize, f64) {
     let [a, b, c] = m.triangle_positions(f).map(|p| p.as_dvec3());
     let centroid = (a + b + c) / 3.0;
-    let t = centroid.y.atan2(centroid.x);
-    let off = centroid - spine(t);
-    let phi = off.z.atan2(off.dot(spine(t)));
-    let gap = |p: usize| {
-        let d = (phi - PAGES[p]).rem_euclid(std::f64::consts::TAU);
-        d.min(std::f64::consts::TAU - d)
-    };
-    let p = (0..PAGES.len())
-        .min_by(|&x, &y| gap(x).total_cmp(&gap(y)))
-        .unwrap();
-    (p, t)
+    (m.material(f) as usize, centroid.y.atan2(centroid.x))
 }
 
 /// The edges of three or more triangles and the positions on them.
@@ -148,9 +146,10 @@ fn a_book_of_three_pages_reaches_its_target_along_its_spine_and_keeps_its_pages(
         let ratio = 0.05;
         let target = curvlod_decimate::target_triangles(Target::Ratio(ratio), m.triangle_count());
         // Without the stage every spine vertex is pinned: each of the 16 spine edges keeps a
-        // triangle on each of the three pages.
+        // triangle on each of the three pages (one triangle over three spine vertices can
+        // hold two of them): more than one triangle per spine edge above the target.
         let old = run(&m, &options(engine, ratio, before.clone()));
-        assert!(old.report.triangles >= 3 * SPINE, "{:?}", old.report);
+        assert!(old.report.triangles >= target + SPINE, "{:?}", old.report);
         assert_eq!(old.report.stop, StopReason::NothingCollapsible);
         // Every spine edge is one the rules forbid for its non-manifold topology.
         assert!(
@@ -212,13 +211,14 @@ fn a_book_of_three_pages_reaches_its_target_along_its_spine_and_keeps_its_pages(
             sag < 0.02,
             "{engine:?}: the spine cuts {sag} inside its arc"
         );
-        // Each page: a manifold disc, every triangle facing the way the page's input did.
+        // Each page: a manifold disc, every triangle facing the way the page's input did (the
+        // turn stage before this one lets a face turn by up to 90°, never over).
         let mut pages: Vec<Vec<[u32; 3]>> = vec![Vec::new(); PAGES.len()];
         for f in 0..out.triangle_count() {
             let (page, t) = page_of(out, f);
             let n = out.face_cross(f).normalize();
             assert!(
-                n.dot(page_normal(page, t)) > 0.5,
+                n.dot(page_normal(page, t)) > 0.0,
                 "{engine:?}: triangle {f} of page {page} turned"
             );
             pages[page].push(out.triangles()[f]);

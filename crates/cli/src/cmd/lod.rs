@@ -75,8 +75,8 @@ pub struct LodFlags {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
     pub seams: super::SeamsArg,
     /// The escalation ladder for the levels the rules so far cannot reach, stages separated
-    /// by commas, tried in order (default: `seams,prune,holes,place,rims,curves` under
-    /// `--seams auto`, none otherwise; `seams,prune,holes,place,rims,curves,turn,border` is
+    /// by commas, tried in order (default: `seams,prune,holes,place,rims,turn,curves` under
+    /// `--seams auto`, none otherwise; `seams,prune,holes,place,rims,turn,curves,border` is
     /// every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,
@@ -244,6 +244,29 @@ fn print_table(report: &LodReport) {
                 "  {:>5} {:>10} {:>12.3e} {:>12.3e} {:>12.3e} {:>10}",
                 k, l.triangles, l.hausdorff, l.rms, l.coverage, l.bytes
             );
+        }
+        let run = &mesh.run;
+        if run.triangles > run.target_triangles {
+            // The blocked map is by name; the most frequent blocker, first name on ties.
+            let blocker = run
+                .blocked
+                .iter()
+                .fold(None, |best: Option<(&str, usize)>, (&n, &c)| match best {
+                    Some(b) if b.1 >= c => Some(b),
+                    _ => Some((n, c)),
+                });
+            println!(
+                "  the coarsest level stopped at {} triangles of its target {} ({}{})",
+                run.triangles,
+                run.target_triangles,
+                run.stop,
+                blocker.map_or(String::new(), |(n, c)| format!(
+                    "; {c} of the edges left are blocked by {n}"
+                )),
+            );
+            if let Some(floor) = &run.topology_floor {
+                println!("  {}", floor.describe());
+            }
         }
     }
     let levels: Vec<String> = report.level_bytes.iter().map(|b| b.to_string()).collect();
