@@ -3,8 +3,9 @@
 //!
 //! Each input file `DIR/a/b.obj` (relative to the folder or glob it was found under) gets
 //! `OUT/a/b.obj.glb` and a record `OUT/a/b.obj.json`: the `curvlod lod --json` report with the
-//! input's SHA-256, the options and the curvlod version. A later run skips a file whose record
-//! holds the same hash, options and version and whose outputs are there.
+//! input's SHA-256, the options, the curvlod version and the default ladder's stages. A later
+//! run skips a file whose record holds the same hash, options, version and default ladder and
+//! whose outputs are there.
 
 use std::collections::{HashMap, HashSet};
 use std::ffi::OsString;
@@ -79,6 +80,9 @@ pub struct Row {
 #[derive(Serialize)]
 struct Record<'a> {
     curvlod_version: &'a str,
+    /// `curvlod_decimate::Stage::AUTO` by name: what a job's default ladder meant when the
+    /// record was made (the default grows between versions of the same number).
+    auto_ladder: Vec<&'static str>,
     input_sha256: &'a str,
     options: &'a LodJob,
     triangles: usize,
@@ -91,6 +95,9 @@ struct Record<'a> {
 #[derive(Deserialize)]
 struct RecordHead {
     curvlod_version: String,
+    /// Absent in records made before it was written: those are made again.
+    #[serde(default)]
+    auto_ladder: Vec<String>,
     input_sha256: String,
     options: LodJob,
     triangles: usize,
@@ -338,6 +345,7 @@ fn make_or_skip(task: &Task, job: &LodJob) -> anyhow::Result<Made> {
     let triangles = model.mesh.triangle_count();
     let record = Record {
         curvlod_version: VERSION,
+        auto_ladder: auto_ladder(),
         input_sha256: &sha,
         options: job,
         triangles,
@@ -359,10 +367,19 @@ fn matching_record(task: &Task, job: &LodJob, sha: &str) -> Option<RecordHead> {
         && (!job.split
             || (0..head.level_triangles.len()).all(|k| level_path(&task.output, k).is_file()));
     (head.curvlod_version == VERSION
+        && head.auto_ladder == auto_ladder()
         && head.input_sha256 == sha
         && head.options == *job
         && outputs_there)
         .then_some(head)
+}
+
+/// The default escalation ladder by stage name.
+fn auto_ladder() -> Vec<&'static str> {
+    curvlod_decimate::Stage::AUTO
+        .iter()
+        .map(|s| s.name())
+        .collect()
 }
 
 /// Triangles per level (summed over meshes) and Hausdorff per level (largest over meshes);

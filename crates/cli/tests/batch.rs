@@ -186,6 +186,21 @@ fn a_second_run_skips_what_is_current_and_remakes_what_changed() {
     );
     assert_ne!(std::fs::read(out.join("cylinder.ply.glb")).unwrap(), first);
 
+    // A record made when the default ladder had other stages: made again.
+    let record = out.join("props/round/torus.ply.json");
+    let text = std::fs::read_to_string(&record).unwrap();
+    assert!(text.contains("\"auto_ladder\""), "{text}");
+    std::fs::write(&record, text.replacen("\"swap\"", "\"border\"", 1)).unwrap();
+    ok(&batch(&[&lib], &out, &[]));
+    assert_eq!(
+        statuses(&summary(&out)),
+        pairs(&[
+            ("cube.obj", "skipped"),
+            ("cylinder.ply", "skipped"),
+            ("torus.ply", "made")
+        ])
+    );
+
     // Other options: everything is made again. A deleted output too.
     ok(&batch(&[&lib], &out, &["--pixel-error", "2"]));
     assert!(statuses(&summary(&out)).iter().all(|(_, s)| s == "made"));

@@ -117,6 +117,7 @@ impl State<'_> {
             Some(EdgeKind::Seam) => {
                 count == 2 && self.class(ef[0], mover) != self.class(ef[1], mover)
             }
+            Some(EdgeKind::NonManifold) => count > 2,
         }
     }
 
@@ -238,15 +239,41 @@ impl State<'_> {
                 full.add(&reduced_attribute_quadric(&buf[..st], &attr.weights));
             }
         } else if let Some(attr) = &self.attr {
-            for &f in &ef[..count.min(2)] {
-                let s = &self.tris[f as usize];
-                let pair = [
-                    self.corners[f as usize][slot(s, remove)],
-                    self.corners[f as usize][slot(s, keep)],
-                ];
-                if npairs == 0 || pairs[0] != pair {
-                    pairs[npairs] = pair;
-                    npairs += 1;
+            if count > 2 {
+                // Along a non-manifold curve (`Stage::Curves`): every sheet's triangle on the
+                // edge pairs the removed vertex's wedge in that sheet (a curve vertex has one
+                // per sheet) with the kept vertex's wedge there; a removed wedge must go to
+                // one kept wedge.
+                for &f in self.faces(remove) {
+                    let s = &self.tris[f as usize];
+                    if !s.contains(&keep) {
+                        continue;
+                    }
+                    let pair = [
+                        self.corners[f as usize][slot(s, remove)],
+                        self.corners[f as usize][slot(s, keep)],
+                    ];
+                    match pairs[..npairs].iter().find(|p| p[0] == pair[0]) {
+                        Some(p) if *p == pair => {}
+                        Some(_) => return None,
+                        None if npairs == MAX_PAIRS => return None,
+                        None => {
+                            pairs[npairs] = pair;
+                            npairs += 1;
+                        }
+                    }
+                }
+            } else {
+                for &f in &ef[..count.min(2)] {
+                    let s = &self.tris[f as usize];
+                    let pair = [
+                        self.corners[f as usize][slot(s, remove)],
+                        self.corners[f as usize][slot(s, keep)],
+                    ];
+                    if npairs == 0 || pairs[0] != pair {
+                        pairs[npairs] = pair;
+                        npairs += 1;
+                    }
                 }
             }
             // A removed wedge must go to exactly one kept wedge.

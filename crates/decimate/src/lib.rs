@@ -203,48 +203,60 @@ pub enum Stage {
     /// of them (the link condition refuses both otherwise). The boundary planes of the quadrics
     /// price both, so the cheap ones come first.
     Border,
+    /// Vertices on a non-manifold curve (exactly two edges of three or more triangles, every
+    /// sheet's fan at it running from one of those edges to the other, one wedge per sheet,
+    /// each sheet's wedge merging with the kept vertex's wedge in that sheet) may move
+    /// along the curve onto the next vertex of the curve (or a complex or locked one), as a
+    /// border vertex moves along its border: the link condition holds on every sheet meeting
+    /// at the edge, every moved face passes the flip and quality checks, and constraint
+    /// planes through the curve's edges (as on borders) keep the curve where it is. Fins and
+    /// overlapping flaps hanging on an edge of a surface shrink along it and vanish; the
+    /// vertices a collapse leaves manifold are freed. Curve ends and junctions stay.
+    Curves,
 }
 
 impl Stage {
-    /// The ladder of [`Seams::Auto`] (the LOD chains' default): permissive seams (textures
-    /// bend but stay on their charts), then pruning and closing holes (pieces and holes below
-    /// the level's error are invisible at that level), then other placements where the optimal
-    /// one turns a face over, then rims (seams ending on a border give way there too). None of
-    /// those loosens a geometric check. Last, where they all run out, the normal-turn limit
-    /// widens to 90° for collapses within the level's error ([`Stage::Turn`]): a face may
-    /// turn further, but still none turns over, from where it is or from its input face, the
-    /// limit meshoptimizer keeps. Without it
-    /// the coarsest levels of textured models stop short (the helmet of ../shared at 462 of
-    /// its 309 at 2 %; BENCHMARKS.md "Reaching LOD targets"). Where that runs out too, edges
-    /// swap within the level's error to let refused collapses through ([`Stage::Swap`]): the
-    /// connectivity changes, the topology does not (last, so that every level the stages before
-    /// reach stays as they make it). [`Stage::ALL`] adds [`Stage::Border`], which changes
-    /// outlines.
-    pub const AUTO: [Stage; 7] = [
+    /// The ladder of [`Seams::Auto`] (the LOD chains' default), each stage only where the
+    /// ones before it run out, so that every level they reach stays theirs: permissive seams
+    /// (textures bend but stay on their charts), then pruning and closing holes (pieces and
+    /// holes below the level's error are invisible at that level), then other placements
+    /// where the optimal one turns a face over, then rims (seams ending on a border give way
+    /// there too), then non-manifold curves (their vertices move along them,
+    /// [`Stage::Curves`]). None of those loosens a geometric check. Then, for collapses
+    /// within the level's error, the normal-turn limit widens to 90° ([`Stage::Turn`]): a
+    /// face may turn further, but still none turns over, from where it is or from its input
+    /// face, the limit meshoptimizer keeps (without it the coarsest levels of textured models
+    /// stop short: the helmet of ../shared at 462 of its 309 at 2 %). Last, edges swap within
+    /// the level's error to let refused collapses through ([`Stage::Swap`]): the connectivity
+    /// changes, the topology does not. BENCHMARKS.md "Reaching LOD targets" measures each.
+    /// [`Stage::ALL`] adds [`Stage::Border`], which changes outlines.
+    pub const AUTO: [Stage; 8] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
+        Stage::Curves,
         Stage::Turn,
         Stage::Swap,
     ];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
     /// (holes and outlines change last).
-    pub const ALL: [Stage; 8] = [
+    pub const ALL: [Stage; 9] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
+        Stage::Curves,
         Stage::Turn,
         Stage::Swap,
         Stage::Border,
     ];
 
     /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
-    /// `"place"`, `"rims"`, `"swap"`, `"turn"`, `"border"`.
+    /// `"place"`, `"rims"`, `"curves"`, `"turn"`, `"swap"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
@@ -252,8 +264,9 @@ impl Stage {
             Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
-            Stage::Swap => "swap",
+            Stage::Curves => "curves",
             Stage::Turn => "turn",
+            Stage::Swap => "swap",
             Stage::Border => "border",
         }
     }
