@@ -480,16 +480,21 @@ fn lod_takes_the_ladder_too_and_its_coarsest_level_says_which_stages_it_needed()
         let o = curvlod(&["info", coarsest.to_str().unwrap(), "--json"]);
         assert!(o.status.success(), "{}", stderr(&o));
         let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        (level, info["components"].as_u64().unwrap())
+        let run = report["meshes"][0]["run"].clone();
+        (level, info["components"].as_u64().unwrap(), run)
     };
     // The default (`--seams auto`) climbs seams, prune: the specks go.
-    let (level, components) = run(&[]);
+    let (level, components, _) = run(&[]);
     assert_eq!(level["relaxed"], serde_json::json!(["prune"]), "{level}");
     assert_eq!(components, 1, "{level}");
-    // A ladder without pruning keeps them, and says it needed no stage.
-    let (level, components) = run(&["--ladder", "seams,turn"]);
+    // A ladder without pruning keeps them, and says it needed no stage; the run stops short
+    // and says what the 31 pieces need at least.
+    let (level, components, summary) = run(&["--ladder", "seams,turn"]);
     assert_eq!(level["relaxed"], serde_json::json!([]), "{level}");
     assert_eq!(components, 31, "{level}");
+    assert_eq!(summary["topology_floor"]["components"], 31, "{summary}");
+    assert_eq!(summary["swaps"], 0, "{summary}");
+    assert_eq!(summary["closed_holes"], 0, "{summary}");
     let o = curvlod(&[
         "lod",
         specks.to_str().unwrap(),

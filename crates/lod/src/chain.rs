@@ -230,6 +230,10 @@ pub struct RunSummary {
     pub relaxed: Vec<RelaxedStage>,
     /// `SimplifyReport::pruned`.
     pub pruned: PrunedSummary,
+    /// `SimplifyReport::closed_holes`: holes of three edges closed.
+    pub closed_holes: usize,
+    /// `SimplifyReport::swaps`: interior edges swapped to let collapses through.
+    pub swaps: usize,
     /// `SimplifyReport::topology_floor`: when the run stopped short, the fewest triangles its
     /// output's topology allows.
     pub topology_floor: Option<FloorSummary>,
@@ -345,6 +349,8 @@ impl RunSummary {
             permissive_from: report.permissive_from,
             relaxed: RelaxedStage::of(report),
             pruned: PrunedSummary::of(report),
+            closed_holes: report.closed_holes,
+            swaps: report.swaps,
             topology_floor: FloorSummary::of(report),
         }
     }
