@@ -45,49 +45,40 @@ fn collapse(st: &mut State, s: &mut Scratch, engine: Engine, report: &mut dyn Fn
     }
 }
 
-/// While [`Stage::Holes`] closes holes and the run is short of its target: the collapses it
-/// allowed raised the level's error, so holes up to the new error may close too.
-fn close_holes_below_error(
+/// While a stage bounded by the level's error ([`Stage::Holes`], [`Stage::Turn`]) makes
+/// progress and the run is short of its target: the collapses since the stage began raised the
+/// level's error, so the stage's bound (`bound` picks it out of the state) rises to it and the
+/// engine runs again. `progress` counts what the stage did (holes closed, collapses made).
+fn raise_bound_while_progress(
     st: &mut State,
     s: &mut Scratch,
     engine: Engine,
     report: &mut dyn FnMut(usize),
+    bound: for<'a> fn(&'a mut State<'_>) -> &'a mut Option<f64>,
+    progress: fn(&State) -> usize,
 ) {
     while !st.reached() {
-        let bound = st.prune_bound();
-        if st.hole_bound_sq.is_some_and(|b| b >= bound) {
+        let level = st.prune_bound();
+        if bound(st).is_some_and(|b| b >= level) {
             break;
         }
-        st.hole_bound_sq = Some(bound);
-        let closed = st.closed_holes;
+        *bound(st) = Some(level);
+        let before = progress(st);
         collapse(st, s, engine, report);
-        if st.closed_holes == closed {
+        if progress(st) == before {
             break;
         }
     }
 }
 
-/// While [`Stage::Turn`] lets faces turn further and the run is short of its target: the
-/// collapses under the normal-turn limit raised the level's error, so collapses up to the new
-/// error may turn faces further too.
-fn turn_below_error(
-    st: &mut State,
-    s: &mut Scratch,
-    engine: Engine,
-    report: &mut dyn FnMut(usize),
-) {
-    while !st.reached() {
-        let bound = st.prune_bound();
-        if st.turn_bound_sq.is_some_and(|b| b >= bound) {
-            break;
-        }
-        st.turn_bound_sq = Some(bound);
-        let collapses = st.collapses;
-        collapse(st, s, engine, report);
-        if st.collapses == collapses {
-            break;
-        }
-    }
+/// [`State::hole_bound_sq`], for [`raise_bound_while_progress`].
+fn hole_bound<'a>(st: &'a mut State<'_>) -> &'a mut Option<f64> {
+    &mut st.hole_bound_sq
+}
+
+/// [`State::turn_bound_sq`], for [`raise_bound_while_progress`].
+fn turn_bound<'a>(st: &'a mut State<'_>) -> &'a mut Option<f64> {
+    &mut st.turn_bound_sq
 }
 
 /// Under [`Stage::Swap`], while the run is short of its target: a round of swaps, each group
@@ -187,11 +178,21 @@ fn descend<'m>(
                 st.relaxed.pop();
                 continue;
             }
+            // Holes up to the raised error may close; collapses up to it may turn further.
             if stage == Stage::Holes {
-                close_holes_below_error(&mut st, &mut s, options.engine, report);
+                let (bound, closed) = (hole_bound, |st: &State| st.closed_holes);
+                raise_bound_while_progress(&mut st, &mut s, options.engine, report, bound, closed);
             }
             if stage == Stage::Turn {
-                turn_below_error(&mut st, &mut s, options.engine, report);
+                let (bound, collapses) = (turn_bound, |st: &State| st.collapses);
+                raise_bound_while_progress(
+                    &mut st,
+                    &mut s,
+                    options.engine,
+                    report,
+                    bound,
+                    collapses,
+                );
             }
             if stage == Stage::Curves {
                 collapse_while_freed(&mut st, &mut s, options.engine, report);

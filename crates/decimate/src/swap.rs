@@ -27,7 +27,7 @@
 use glam::DVec3;
 
 use crate::adjacency::slot;
-use crate::candidate::{key_of, run_faces, Plan};
+use crate::candidate::{key_of, Plan};
 use crate::kinds::VertexKind;
 use crate::state::State;
 use crate::validity::{cross, quality_of, Refusal, Scratch, DEGENERATE_QUALITY};
@@ -210,27 +210,13 @@ impl State<'_> {
     /// turning over or a sliver refuses, as `(cost key, a, b)`, `a < b`, cheapest first.
     fn refused_edges(&self, s: &mut Scratch) -> Vec<(u32, u32, u32)> {
         let mut out = Vec::new();
-        let mut buf = vec![0.0; self.attr_buf.len()];
-        let mut around = Vec::new();
-        for v in 0..self.pos.len() as u32 {
-            if self.dead[v as usize] {
-                continue;
-            }
-            self.fan_edges(v, &mut around);
-            for run in around.chunk_by(|a, b| a.0 == b.0) {
-                let x = run[0].0;
-                if x < v {
-                    continue;
-                }
-                let Some(mut plan) = self.evaluate_on(v, x, run.len(), run_faces(run), &mut buf)
-                else {
-                    continue;
-                };
+        self.each_live_edge(|v, x, _, _, plan| {
+            if let Some(mut plan) = plan {
                 if unblockable(self.check_placed(&mut plan, s)) {
                     out.push((key_of(Some(&plan)), v, x));
                 }
             }
-        }
+        });
         out.sort_unstable();
         out
     }

@@ -537,6 +537,23 @@ impl State<'_> {
     /// [`crate::SimplifyReport::blocked`]).
     pub(crate) fn census(&self, s: &mut Scratch) -> crate::Refusals {
         let mut out = crate::Refusals::default();
+        self.each_live_edge(|v, x, count, ef, plan| match plan {
+            None => out.add(self.kind_blocker(v, x, count, ef)),
+            Some(plan) => {
+                if let Err(refusal) = self.check(&plan, s) {
+                    out.add(refusal.blocker());
+                }
+            }
+        });
+        out
+    }
+
+    /// Calls `f(a, b, triangles, their first two, plan)` for every live edge once, `a < b`, in
+    /// vertex order, with its best collapse under the kind rules (`None` when they forbid it).
+    pub(crate) fn each_live_edge(
+        &self,
+        mut f: impl FnMut(u32, u32, usize, [u32; 2], Option<crate::candidate::Plan>),
+    ) {
         let mut buf = vec![0.0; self.attr_buf.len()];
         let mut around = Vec::new();
         for v in 0..self.pos.len() as u32 {
@@ -550,16 +567,9 @@ impl State<'_> {
                     continue;
                 }
                 let ef = crate::candidate::run_faces(run);
-                match self.evaluate_on(v, x, run.len(), ef, &mut buf) {
-                    None => out.add(self.kind_blocker(v, x, run.len(), ef)),
-                    Some(plan) => {
-                        if let Err(refusal) = self.check(&plan, s) {
-                            out.add(refusal.blocker());
-                        }
-                    }
-                }
+                let plan = self.evaluate_on(v, x, run.len(), ef, &mut buf);
+                f(v, x, run.len(), ef, plan);
             }
         }
-        out
     }
 }

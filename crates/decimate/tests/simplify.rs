@@ -350,16 +350,8 @@ fn a_run_that_stops_short_reports_its_topology_floor() {
     each_engine(|| {
         // A torus and a sphere apart: genus 1 and 0, two components, no holes. No collapse
         // keeping both can go below 14 + 2 triangles, so a target of 3 is out of reach.
-        let torus = shapes::torus(1.0, 0.3, 16, 10);
-        let ball = shapes::icosphere(0.5, 2);
-        let offset = torus.vertex_count() as u32;
-        let both = Mesh::from_triangles(
-            [torus.positions(), ball.positions()].concat(),
-            (torus.triangles().iter().copied())
-                .chain(ball.triangles().iter().map(|t| t.map(|v| v + offset)))
-                .collect(),
-        )
-        .unwrap();
+        let both =
+            shapes::disjoint(&[&shapes::torus(1.0, 0.3, 16, 10), &shapes::icosphere(0.5, 2)]);
         let out = simplify(&both, &to(3)).unwrap();
         assert_ne!(out.report.stop, StopReason::TargetReached);
         let floor = out

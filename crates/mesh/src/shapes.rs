@@ -171,6 +171,19 @@ pub fn revolution(
     build(positions, triangles)
 }
 
+/// The shapes `parts` side by side as one mesh of several components (positions and triangles
+/// only: their attributes are dropped).
+pub fn disjoint(parts: &[&Mesh]) -> Mesh {
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for part in parts {
+        let offset = positions.len() as u32;
+        positions.extend_from_slice(part.positions());
+        triangles.extend(part.triangles().iter().map(|t| t.map(|v| v + offset)));
+    }
+    build(positions, triangles)
+}
+
 /// A closed cylinder of `radius` and `height` around the z axis, centred at the origin.
 pub fn cylinder(radius: f32, height: f32, stacks: usize, slices: usize) -> Mesh {
     revolution(|_| radius, -height / 2.0, height / 2.0, stacks, slices)

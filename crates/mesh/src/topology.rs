@@ -528,15 +528,7 @@ mod tests {
         let grid = shapes::grid(4, 4);
         let g = grid.triangle_floor();
         assert_eq!((g.triangles, g.components, g.genus, g.holes), (1, 1, 0, 1));
-        let sphere = shapes::icosphere(1.0, 1);
-        let offset = torus.vertex_count() as u32;
-        let both = Mesh::from_triangles(
-            [torus.positions(), sphere.positions()].concat(),
-            (torus.triangles().iter().copied())
-                .chain(sphere.triangles().iter().map(|t| t.map(|v| v + offset)))
-                .collect(),
-        )
-        .unwrap();
+        let both = shapes::disjoint(&[&torus, &shapes::icosphere(1.0, 1)]);
         let b = both.triangle_floor();
         assert_eq!((b.triangles, b.components), (16, 2));
         assert!(b.triangles <= both.triangle_count());
