@@ -165,17 +165,7 @@ impl State<'_> {
             _ => false,
         };
         if let Some(attr) = self.attr.as_ref().filter(|_| multi(remove) || multi(keep)) {
-            for &f in &ef[..count.min(2)] {
-                let s = &self.tris[f as usize];
-                let pair = [
-                    self.corners[f as usize][slot(s, remove)],
-                    self.corners[f as usize][slot(s, keep)],
-                ];
-                if npairs == 0 || pairs[0] != pair {
-                    pairs[npairs] = pair;
-                    npairs += 1;
-                }
-            }
+            npairs = self.edge_wedge_pairs(remove, keep, &ef[..count.min(2)], &mut pairs);
             let st = attr.stride;
             let pk = self.pos[keep as usize];
             // The cost of merging removed wedge `w` into kept wedge `t`, at the kept position.
@@ -264,17 +254,7 @@ impl State<'_> {
                     }
                 }
             } else {
-                for &f in &ef[..count.min(2)] {
-                    let s = &self.tris[f as usize];
-                    let pair = [
-                        self.corners[f as usize][slot(s, remove)],
-                        self.corners[f as usize][slot(s, keep)],
-                    ];
-                    if npairs == 0 || pairs[0] != pair {
-                        pairs[npairs] = pair;
-                        npairs += 1;
-                    }
-                }
+                npairs = self.edge_wedge_pairs(remove, keep, &ef[..count.min(2)], &mut pairs);
             }
             // A removed wedge must go to exactly one kept wedge.
             if npairs == 2 && pairs[0][0] == pairs[1][0] {
@@ -338,6 +318,31 @@ impl State<'_> {
 }
 
 impl State<'_> {
+    /// The `(removed wedge, kept wedge)` pairs of the edge's triangles `faces` (at most two),
+    /// the second only when it differs from the first, into `pairs`; how many.
+    #[inline]
+    fn edge_wedge_pairs(
+        &self,
+        remove: u32,
+        keep: u32,
+        faces: &[u32],
+        pairs: &mut [[u32; 2]; MAX_PAIRS],
+    ) -> usize {
+        let mut n = 0;
+        for &f in faces {
+            let s = &self.tris[f as usize];
+            let pair = [
+                self.corners[f as usize][slot(s, remove)],
+                self.corners[f as usize][slot(s, keep)],
+            ];
+            if n == 0 || pairs[0] != pair {
+                pairs[n] = pair;
+                n += 1;
+            }
+        }
+        n
+    }
+
     /// Under [`GuidanceForm::Placement`], when either end may go (`free`) and one end is more
     /// important than the other by [`PLACEMENT_MARGIN`]: that end's position, kept.
     fn placed_by_importance(&self, a: u32, b: u32, free: bool) -> Option<(DVec3, At)> {
