@@ -116,6 +116,37 @@ fn collapse_while_freed(
     }
 }
 
+/// The collapses of ladder stage `stage`, just relaxed (not [`Stage::Prune`], which
+/// [`descend`] runs itself). False when the level did not need the stage: no swap could be made
+/// ([`Stage::Swap`]), or no hole was small enough to close ([`Stage::Holes`]).
+fn run_stage(
+    st: &mut State,
+    s: &mut Scratch,
+    stage: Stage,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) -> bool {
+    // Nothing was collapsible before the stage: without a swap it changed nothing.
+    if stage == Stage::Swap {
+        return swap_while_progress(st, s, engine, report);
+    }
+    let (collapses, closed) = (st.collapses, st.closed_holes);
+    collapse(st, s, engine, report);
+    match stage {
+        Stage::Holes if st.closed_holes == closed && st.collapses == collapses => return false,
+        // Holes up to the raised error may close; collapses up to it may turn further.
+        Stage::Holes => {
+            raise_bound_while_progress(st, s, engine, report, hole_bound, |st| st.closed_holes)
+        }
+        Stage::Turn => {
+            raise_bound_while_progress(st, s, engine, report, turn_bound, |st| st.collapses)
+        }
+        Stage::Curves => collapse_while_freed(st, s, engine, report),
+        _ => {}
+    }
+    true
+}
+
 /// A run down to `target` under the strict rules, then each stage of `stages` in turn while
 /// the target is not reached. A stage applies from the triangle count where the rules before
 /// it ran out, so every level above is exactly what those rules make.
@@ -158,44 +189,15 @@ fn descend<'m>(
             }
             continue;
         }
-        let (from, collapses, closed) = (st.live, st.collapses, st.closed_holes);
+        let from = st.live;
         if st.relax(stage, options) {
             st.relaxed.push(Relaxation {
                 stage,
                 from_triangles: from,
             });
-            if stage == Stage::Swap {
-                // Nothing was collapsible before the stage: without a swap it changed nothing.
-                if !swap_while_progress(&mut st, &mut s, options.engine, report) {
-                    st.relaxed.pop();
-                    continue;
-                }
-            } else {
-                collapse(&mut st, &mut s, options.engine, report);
-            }
-            // No hole was small enough to close: the level did not need the stage.
-            if stage == Stage::Holes && st.closed_holes == closed && st.collapses == collapses {
+            if !run_stage(&mut st, &mut s, stage, options.engine, report) {
                 st.relaxed.pop();
                 continue;
-            }
-            // Holes up to the raised error may close; collapses up to it may turn further.
-            if stage == Stage::Holes {
-                let (bound, closed) = (hole_bound, |st: &State| st.closed_holes);
-                raise_bound_while_progress(&mut st, &mut s, options.engine, report, bound, closed);
-            }
-            if stage == Stage::Turn {
-                let (bound, collapses) = (turn_bound, |st: &State| st.collapses);
-                raise_bound_while_progress(
-                    &mut st,
-                    &mut s,
-                    options.engine,
-                    report,
-                    bound,
-                    collapses,
-                );
-            }
-            if stage == Stage::Curves {
-                collapse_while_freed(&mut st, &mut s, options.engine, report);
             }
             // Later stages raise the level's error: pieces below it may go now.
             if let Some(bound) = pruning.filter(|_| !st.reached()) {

@@ -243,17 +243,15 @@ impl Stage {
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
     /// (holes and outlines change last).
-    pub const ALL: [Stage; 9] = [
-        Stage::Seams,
-        Stage::Prune,
-        Stage::Holes,
-        Stage::Place,
-        Stage::Rims,
-        Stage::Curves,
-        Stage::Turn,
-        Stage::Swap,
-        Stage::Border,
-    ];
+    pub const ALL: [Stage; 9] = {
+        let mut all = [Stage::Border; 9];
+        let mut i = 0;
+        while i < Stage::AUTO.len() {
+            all[i] = Stage::AUTO[i];
+            i += 1;
+        }
+        all
+    };
 
     /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
     /// `"place"`, `"rims"`, `"curves"`, `"turn"`, `"swap"`, `"border"`.
