@@ -116,9 +116,28 @@ fn collapse_while_freed(
     }
 }
 
+/// Under [`Stage::Bubbles`], while the run is short of its target: the bubbles within the
+/// level's error go ([`State::remove_bubbles`]), then the engine collapses what they freed;
+/// the collapses raise the level's error, so the next round may remove more. Whether any
+/// bubble went.
+fn remove_bubbles_while_progress(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) -> bool {
+    let mut any = false;
+    while !st.reached() && st.remove_bubbles(st.prune_bound()) > 0 {
+        any = true;
+        collapse(st, s, engine, report);
+    }
+    any
+}
+
 /// The collapses of ladder stage `stage`, just relaxed (not [`Stage::Prune`], which
 /// [`descend`] runs itself). False when the level did not need the stage: no swap could be made
-/// ([`Stage::Swap`]), or no hole was small enough to close ([`Stage::Holes`]).
+/// ([`Stage::Swap`]), no hole was small enough to close ([`Stage::Holes`]), or no bubble thin
+/// enough to remove ([`Stage::Bubbles`]).
 fn run_stage(
     st: &mut State,
     s: &mut Scratch,
@@ -129,6 +148,10 @@ fn run_stage(
     // Nothing was collapsible before the stage: without a swap it changed nothing.
     if stage == Stage::Swap {
         return swap_while_progress(st, s, engine, report);
+    }
+    // Likewise: without a bubble to remove, the stage changed nothing.
+    if stage == Stage::Bubbles {
+        return remove_bubbles_while_progress(st, s, engine, report);
     }
     let (collapses, closed) = (st.collapses, st.closed_holes);
     collapse(st, s, engine, report);
@@ -199,9 +222,20 @@ fn descend<'m>(
                 st.relaxed.pop();
                 continue;
             }
-            // Later stages raise the level's error: pieces below it may go now.
+            // Later stages raise the level's error: pieces below it may go now, and bubbles.
             if let Some(bound) = pruning.filter(|_| !st.reached()) {
                 st.prune(bound.max(st.prune_bound()));
+            }
+            if st.bubbling && stage != Stage::Bubbles && !st.reached() {
+                let before = st.live;
+                if st.remove_bubbles(st.prune_bound()) > 0
+                    && !st.relaxed.iter().any(|r| r.stage == Stage::Bubbles)
+                {
+                    st.relaxed.push(Relaxation {
+                        stage: Stage::Bubbles,
+                        from_triangles: before,
+                    });
+                }
             }
         }
     }

@@ -42,6 +42,7 @@
 
 mod adjacency;
 mod attributes;
+mod bubbles;
 mod candidate;
 mod collapse;
 mod engine;
@@ -156,6 +157,20 @@ pub enum Stage {
     /// where the rest of the mesh is at the target, so that the remaining components are not
     /// collapsed further than the target needs ([`SimplifyReport::pruned`] counts them).
     Prune,
+    /// Bubbles are removed: closed sheets hanging on non-manifold edges (a sheet is a maximal
+    /// set of triangles connected across edges of two triangles; a bubble has two of its own
+    /// triangles on every edge of its triangles and touches an edge of three or more), such as
+    /// a ribbon of flat tetrahedra zipped onto a surface, whose pinned vertices nothing can
+    /// collapse. Bubbles sharing non-manifold edges go together or not at all, the largest
+    /// sheet (by area) of them and of the sheets they hang on stays, nothing goes where an edge would be
+    /// left with one triangle (no hole opens), and only when their width is within the level's
+    /// error as
+    /// under [`Stage::Prune`]: the largest distance from a point that goes to the triangles
+    /// that stay around them is at most [`SimplifyOptions::max_error`], or without a bound at
+    /// most the largest collapse error of the run, so that a thin ribbon goes and a large flat
+    /// closed plate stays. The vertices left manifold may collapse then
+    /// ([`SimplifyReport::bubbles`] counts what went).
+    Bubbles,
     /// A collapse whose optimal position would turn a face over, with either end free to go,
     /// is tried at its kept end, its removed end and its midpoint instead, and takes the one
     /// of least geometric error that passes every check (meshoptimizer collapses onto an end
@@ -226,11 +241,16 @@ impl Stage {
     /// within the level's error, the normal-turn limit widens to 90° ([`Stage::Turn`]): a
     /// face may turn further, but still none turns over, from where it is or from its input
     /// face, the limit meshoptimizer keeps (without it the coarsest levels of textured models
-    /// stop short: the helmet of ../shared at 462 of its 309 at 2 %). Last, edges swap within
+    /// stop short: the helmet of ../shared at 462 of its 309 at 2 %). Then edges swap within
     /// the level's error to let refused collapses through ([`Stage::Swap`]): the connectivity
-    /// changes, the topology does not. BENCHMARKS.md "Reaching LOD targets" measures each.
+    /// changes, the topology does not. Last, bubbles thinner than the level's error go
+    /// ([`Stage::Bubbles`]; a ribbon of flat tetrahedra pins every vertex on it: the office
+    /// chair of ../shared stops at 428 of its 138 at 2 % without it). It loosens no check,
+    /// but it comes last so that every level the stages before it reach stays theirs: right
+    /// after pruning, it removes two tetrahedra of the helmet, which then ends one triangle
+    /// above its 309 at 2 %. BENCHMARKS.md "Reaching LOD targets" measures each.
     /// [`Stage::ALL`] adds [`Stage::Border`], which changes outlines.
-    pub const AUTO: [Stage; 8] = [
+    pub const AUTO: [Stage; 9] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
@@ -239,12 +259,13 @@ impl Stage {
         Stage::Curves,
         Stage::Turn,
         Stage::Swap,
+        Stage::Bubbles,
     ];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
     /// (holes and outlines change last).
-    pub const ALL: [Stage; 9] = {
-        let mut all = [Stage::Border; 9];
+    pub const ALL: [Stage; 10] = {
+        let mut all = [Stage::Border; 10];
         let mut i = 0;
         while i < Stage::AUTO.len() {
             all[i] = Stage::AUTO[i];
@@ -253,12 +274,14 @@ impl Stage {
         all
     };
 
-    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
+    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"bubbles"`,
+    /// `"holes"`,
     /// `"place"`, `"rims"`, `"curves"`, `"turn"`, `"swap"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
             Stage::Prune => "prune",
+            Stage::Bubbles => "bubbles",
             Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
@@ -284,6 +307,15 @@ pub struct Relaxation {
 pub struct Pruned {
     /// Components removed.
     pub components: usize,
+    /// Their triangles when they were removed.
+    pub triangles: usize,
+}
+
+/// Bubbles removed ([`Stage::Bubbles`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Bubbles {
+    /// Bubbles (closed sheets) removed.
+    pub sheets: usize,
     /// Their triangles when they were removed.
     pub triangles: usize,
 }
@@ -717,6 +749,8 @@ pub struct SimplifyReport {
     pub relaxed: Vec<Relaxation>,
     /// The components [`Stage::Prune`] removed.
     pub pruned: Pruned,
+    /// The bubbles [`Stage::Bubbles`] removed.
+    pub bubbles: Bubbles,
     /// Holes of three edges closed ([`Stage::Holes`], [`Stage::Border`]).
     pub closed_holes: usize,
     /// When the target was not reached: the fewest triangles a mesh of the output's

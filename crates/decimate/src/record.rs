@@ -10,12 +10,17 @@
 //! Edge swaps ([`crate::Stage::Swap`]) are listed apart, each before the collapse it made way
 //! for: a swap re-points one corner of each of its two triangles, so a replay keeps its own
 //! copy of the input's triangles and rewrites those corners when it reaches that collapse.
+//!
+//! A removal of bubbles ([`crate::Stage::Bubbles`]) is an entry of its own among the collapses
+//! ([`Collapse::bubble`]): it merges nothing, and the input triangles it removes are listed
+//! apart; a replay that reaches the entry drops them from then on.
 
 use curvlod_mesh::{Attributes, Mesh, MeshError, Vec3};
 
 use crate::attributes::{assemble, Layout};
 
-/// One edge collapse, or one position of a pruned component ([`crate::Stage::Prune`]).
+/// One edge collapse, one position of a pruned component ([`crate::Stage::Prune`]), or one
+/// removal of bubbles ([`crate::Stage::Bubbles`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Collapse {
     /// The position that disappears.
@@ -34,6 +39,12 @@ pub struct Collapse {
     /// `triangles_after` (the count once it is gone) and `error` (its error, see
     /// [`crate::Stage::Prune`]), so that a replay takes all of them or none.
     pub pruned: bool,
+    /// Whether this entry removes triangles rather than collapsing an edge: the bubbles of
+    /// one cluster ([`crate::Stage::Bubbles`]). It merges nothing (`removed` is `kept`, a
+    /// position of the removed triangles, and `position` is where it is), `triangles_after` is
+    /// the count once they are gone and `error` their width; the record lists the input
+    /// triangles it removes ([`CollapseRecord::removed_faces`]).
+    pub bubble: bool,
     /// End of this collapse's wedge pairs in the record's pair list.
     pairs_end: u32,
 }
@@ -51,6 +62,8 @@ pub struct CollapseRecord {
     values: Vec<f32>,
     /// The corners re-pointed by edge swaps, in order.
     swaps: Vec<Repoint>,
+    /// The input triangles removed by bubble entries, in order: `(entry, face)`.
+    removals: Vec<(u32, u32)>,
 }
 
 /// One corner re-pointed by an edge swap ([`crate::Stage::Swap`]): in input triangle `face`,
@@ -91,6 +104,7 @@ impl CollapseRecord {
             triangles_after: triangles_after as u32,
             error,
             pruned: false,
+            bubble: false,
             pairs_end: self.pairs.len() as u32,
         });
     }
@@ -109,6 +123,34 @@ impl CollapseRecord {
         if let Some(c) = self.collapses.last_mut() {
             c.pruned = true;
         }
+    }
+
+    /// Appends a removal of bubbles: input triangles `faces` go (see [`Collapse::bubble`]);
+    /// `at` is a live position of theirs, `position` where it is.
+    pub(crate) fn push_bubble(
+        &mut self,
+        faces: &[u32],
+        at: u32,
+        position: Vec3,
+        triangles_after: usize,
+        error: f32,
+    ) {
+        let entry = self.collapses.len() as u32;
+        self.removals.extend(faces.iter().map(|&f| (entry, f)));
+        self.push(at, at, position, triangles_after, error);
+        if let Some(c) = self.collapses.last_mut() {
+            c.bubble = true;
+        }
+    }
+
+    /// The input triangles entry `i` removes: none unless it is a removal of bubbles
+    /// ([`Collapse::bubble`]).
+    pub fn removed_faces(&self, i: usize) -> impl Iterator<Item = usize> + '_ {
+        let start = self.removals.partition_point(|r| (r.0 as usize) < i);
+        self.removals[start..]
+            .iter()
+            .take_while(move |r| r.0 as usize == i)
+            .map(|r| r.1 as usize)
     }
 
     /// Re-points, before the collapse about to be pushed, the corner of triangle `face` at
@@ -196,6 +238,8 @@ struct Replay {
     corners: Vec<[u32; 3]>,
     /// The next edge swap to replay.
     next_swap: usize,
+    /// Per input triangle: whether a removal of bubbles took it.
+    gone: Vec<bool>,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -223,6 +267,7 @@ impl Replay {
             triangles: mesh.triangles().to_vec(),
             corners: mesh.corners().to_vec(),
             next_swap: 0,
+            gone: vec![false; mesh.triangle_count()],
         }
     }
 
@@ -241,6 +286,12 @@ impl Replay {
             self.next_swap += 1;
         }
         let c = &record.collapses[i];
+        if c.bubble {
+            for f in record.removed_faces(i) {
+                self.gone[f] = true;
+            }
+            return;
+        }
         self.parent[c.removed as usize] = c.kept;
         self.positions[c.kept as usize] = c.position;
         let start = if i == 0 {
@@ -262,10 +313,10 @@ impl Replay {
 
     /// The input triangles still alive, with their current positions.
     fn live_faces(&mut self) -> impl Iterator<Item = (usize, [u32; 3])> + '_ {
-        let parent = &mut self.parent;
+        let (parent, gone) = (&mut self.parent, &self.gone);
         self.triangles.iter().enumerate().filter_map(move |(f, t)| {
             let t = t.map(|v| find(parent, v));
-            (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).then_some((f, t))
+            (!gone[f] && t[0] != t[1] && t[1] != t[2] && t[0] != t[2]).then_some((f, t))
         })
     }
 

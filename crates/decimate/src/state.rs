@@ -99,6 +99,10 @@ pub(crate) struct State<'m> {
     pub(crate) relaxed: Vec<crate::Relaxation>,
     /// The components pruned so far.
     pub(crate) pruned: crate::Pruned,
+    /// Whether bubbles may be removed ([`crate::Stage::Bubbles`]).
+    pub(crate) bubbling: bool,
+    /// The bubbles removed so far.
+    pub(crate) bubbles: crate::Bubbles,
     /// Under [`crate::Stage::Turn`]: the largest error (squared, in diagonals²) of a collapse
     /// whose faces may turn by up to 90°; `None` before the stage.
     pub(crate) turn_bound_sq: Option<f64>,
@@ -210,6 +214,8 @@ impl<'m> State<'m> {
             keep_input_facing: false,
             relaxed: Vec::new(),
             pruned: crate::Pruned::default(),
+            bubbling: false,
+            bubbles: crate::Bubbles::default(),
             hole_bound_sq: None,
             turn_bound_sq: None,
             closed_holes: 0,
@@ -432,6 +438,7 @@ impl<'m> State<'m> {
             Stage::Rims => !self.rims && self.attr.is_some() && self.go_rims(o),
             Stage::Swap => !std::mem::replace(&mut self.swapping, true),
             Stage::Curves => !self.curves && self.go_curves(o),
+            Stage::Bubbles => !std::mem::replace(&mut self.bubbling, true),
             Stage::Prune => false,
         }
     }
@@ -591,6 +598,7 @@ impl<'m> State<'m> {
                 permissive_from: self.permissive_from,
                 relaxed: self.relaxed,
                 pruned: self.pruned,
+                bubbles: self.bubbles,
                 closed_holes: self.closed_holes,
                 swaps: self.swaps,
                 blocked,

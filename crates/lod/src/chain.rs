@@ -230,6 +230,8 @@ pub struct RunSummary {
     pub relaxed: Vec<RelaxedStage>,
     /// `SimplifyReport::pruned`.
     pub pruned: PrunedSummary,
+    /// `SimplifyReport::bubbles`.
+    pub bubbles: BubblesSummary,
     /// `SimplifyReport::closed_holes`: holes of three edges closed.
     pub closed_holes: usize,
     /// `SimplifyReport::swaps`: interior edges swapped to let collapses through.
@@ -277,6 +279,25 @@ impl PrunedSummary {
         PrunedSummary {
             components: report.pruned.components,
             triangles: report.pruned.triangles,
+        }
+    }
+}
+
+/// `SimplifyReport::bubbles`, for `--json`.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct BubblesSummary {
+    /// Bubbles (closed sheets on non-manifold edges) removed.
+    pub sheets: usize,
+    /// Their triangles.
+    pub triangles: usize,
+}
+
+impl BubblesSummary {
+    /// The bubbles `report`'s run removed.
+    pub fn of(report: &SimplifyReport) -> BubblesSummary {
+        BubblesSummary {
+            sheets: report.bubbles.sheets,
+            triangles: report.bubbles.triangles,
         }
     }
 }
@@ -349,6 +370,7 @@ impl RunSummary {
             permissive_from: report.permissive_from,
             relaxed: RelaxedStage::of(report),
             pruned: PrunedSummary::of(report),
+            bubbles: BubblesSummary::of(report),
             closed_holes: report.closed_holes,
             swaps: report.swaps,
             topology_floor: FloorSummary::of(report),

@@ -21,8 +21,8 @@ mod coverage;
 
 pub use bundle::{bundle, merge_mesh, Bundle, BundleReport, Importance};
 pub use chain::{
-    FloorSummary, LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure, PrunedSummary,
-    RelaxedStage, RunSummary,
+    BubblesSummary, FloorSummary, LevelSummary, Levels, LodChain, LodLevel, LodOptions, Measure,
+    PrunedSummary, RelaxedStage, RunSummary,
 };
 pub use coverage::Coverage;
 

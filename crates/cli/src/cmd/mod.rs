@@ -66,6 +66,8 @@ pub enum StageArg {
     Seams,
     /// Small disconnected pieces are removed whole when the level's error allows.
     Prune,
+    /// Closed sheets on non-manifold edges (bubbles) thinner than the level's error are removed.
+    Bubbles,
     /// Holes of three edges close when they are below the level's error.
     Holes,
     /// Where the optimal position turns a face over, the edge's ends and midpoint are tried.
@@ -87,6 +89,7 @@ impl From<StageArg> for curvlod_decimate::Stage {
         match s {
             StageArg::Seams => curvlod_decimate::Stage::Seams,
             StageArg::Prune => curvlod_decimate::Stage::Prune,
+            StageArg::Bubbles => curvlod_decimate::Stage::Bubbles,
             StageArg::Holes => curvlod_decimate::Stage::Holes,
             StageArg::Place => curvlod_decimate::Stage::Place,
             StageArg::Rims => curvlod_decimate::Stage::Rims,

@@ -64,8 +64,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
     pub seams: super::SeamsArg,
     /// The escalation ladder, stages separated by commas, tried in order when the run stops
-    /// short of its target (default: none, or `seams,prune,holes,place,rims,curves,turn,swap` under
-    /// `--seams auto`; `seams,prune,holes,place,rims,curves,turn,swap,border` is every stage).
+    /// short of its target (default: none, or `seams,prune,holes,place,rims,curves,turn,swap,bubbles` under
+    /// `--seams auto`; `seams,prune,holes,place,rims,curves,turn,swap,bubbles,border` is every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,
     /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
@@ -110,6 +110,8 @@ struct Report {
     relaxed: Vec<curvlod_lod::RelaxedStage>,
     /// Components removed whole (`prune` stage).
     pruned: curvlod_lod::PrunedSummary,
+    /// Bubbles removed (`bubbles` stage).
+    bubbles: curvlod_lod::BubblesSummary,
     /// Holes of three edges closed (`holes` stage, or `border`).
     closed_holes: usize,
     /// When the target was missed: the fewest triangles the output's topology allows.
@@ -256,6 +258,7 @@ fn report(
         duplicates: r.duplicates,
         relaxed: curvlod_lod::RelaxedStage::of(r),
         pruned: curvlod_lod::PrunedSummary::of(r),
+        bubbles: curvlod_lod::BubblesSummary::of(r),
         closed_holes: r.closed_holes,
         topology_floor: curvlod_lod::FloorSummary::of(r),
         swaps: r.swaps,

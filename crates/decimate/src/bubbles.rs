@@ -1,0 +1,418 @@
+//! Bubbles: closed sheets hanging on non-manifold edges, removed when they are thinner than
+//! the level's error ([`crate::Stage::Bubbles`]).
+//!
+//! A *sheet* is a maximal set of live triangles connected across edges of exactly two
+//! triangles. A *bubble* is a sheet closed by itself (every edge of its triangles has exactly
+//! two of them) that touches at least one edge of three or more triangles. A flat tetrahedron
+//! zipped onto a surface along one of its edges is one (its four faces are one sheet, bounded
+//! only by non-manifold edges); so is a closed pillow standing on a surface along a line.
+//! Nothing near them collapses: every vertex on a non-manifold edge is pinned. A membrane
+//! across a tube (one triangle on three edges of the tube) is not one: none of its edges has
+//! two of its triangles.
+//!
+//! Bubbles that share non-manifold edges (a chain of tetrahedra, each sharing an edge with the
+//! next) are decided together, as one *cluster*: every bubble of it goes, or none. Of the
+//! cluster and the other sheets on its non-manifold edges (the surface it hangs on), the
+//! largest (by area, the first on ties) stays, as pruning keeps the largest component:
+//! when it is a bubble (a closed surface with bubbles on it, or a closed surface with a
+//! membrane inside) it is the surface the others hang on. Deciding bubble by bubble would let
+//! a wide ribbon go piece by piece, each piece costing only its distance to the pieces not yet
+//! gone.
+//!
+//! A cluster goes only when
+//! * no edge it touches is left with exactly one triangle (no hole opens: an edge keeps two
+//!   or more triangles, or none when all of them go),
+//! * removing it leaves at least the target,
+//! * its *width* is within the level's error: the largest distance from a point that goes (a
+//!   vertex left on no triangle, the centroid or an edge midpoint of a removed triangle) to the
+//!   nearest triangle that stays and shares a vertex with the cluster. A flat ribbon has no
+//!   volume, yet removing it moves the surface by its width; a large flat closed plate is as
+//!   far from what stays as it is wide, and stays. With nothing left around it, the width is
+//!   infinite.
+//!
+//! The kept vertices keep the planes of the removed triangles in their quadrics, as the
+//! vertices of a collapse keep the planes of the triangles it retires; the removal's width
+//! enters the run's largest error, as a pruned component's error does. The vertices the
+//! removal touched are classified again: those whose edges are manifold now may collapse.
+
+use glam::DVec3;
+
+use crate::adjacency::DEAD;
+use crate::kinds::VertexKind;
+use crate::state::State;
+use crate::validity::cross;
+
+/// A sheet of a cluster: its root (its first triangle) and its triangles, ascending.
+type Sheet = (u32, Vec<u32>);
+
+/// A cluster of bubbles that may go (see the module doc).
+struct Cluster {
+    /// Its triangles, ascending.
+    faces: Vec<u32>,
+    /// The output triangles they stand for (twins included).
+    triangles: usize,
+    /// Its bubbles.
+    sheets: usize,
+}
+
+fn root(p: &mut [u32], mut x: u32) -> u32 {
+    while p[x as usize] != x {
+        let up = p[p[x as usize] as usize];
+        p[x as usize] = up;
+        x = up;
+    }
+    x
+}
+
+/// Joins the sets of `a` and `b`, the smaller root becoming the root (order-free).
+fn join(p: &mut [u32], a: u32, b: u32) {
+    let (a, b) = (root(p, a), root(p, b));
+    p[a.max(b) as usize] = a.min(b);
+}
+
+/// The point of triangle `abc` nearest `p` (Ericson, *Real-Time Collision Detection*, 5.1.5).
+fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f64::MIN_POSITIVE {
+        // A degenerate triangle: its nearest corner.
+        return [a, b, c]
+            .into_iter()
+            .min_by(|x, y| {
+                (*x - p)
+                    .length_squared()
+                    .total_cmp(&(*y - p).length_squared())
+            })
+            .unwrap_or(a);
+    }
+    a + ab * (vb / denom) + ac * (vc / denom)
+}
+
+impl State<'_> {
+    /// The clusters of bubbles of the live mesh that no hole forbids (see the module doc), in
+    /// the order of their first triangles.
+    fn bubble_clusters(&self) -> Vec<Cluster> {
+        // Every live edge with its triangle, sorted: each run is one edge.
+        let mut edges: Vec<(u32, u32, u32)> = Vec::new();
+        for (f, t) in self.tris.iter().enumerate().filter(|(_, t)| t[0] != DEAD) {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                edges.push((a.min(b), a.max(b), f as u32));
+            }
+        }
+        edges.sort_unstable();
+        let runs: Vec<&[(u32, u32, u32)]> =
+            edges.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)).collect();
+        // Sheets: triangles joined across edges of two.
+        let mut sheet: Vec<u32> = (0..self.tris.len() as u32).collect();
+        for run in runs.iter().filter(|r| r.len() == 2) {
+            join(&mut sheet, run[0].2, run[1].2);
+        }
+        for f in 0..sheet.len() as u32 {
+            let r = root(&mut sheet, f);
+            sheet[f as usize] = r;
+        }
+        // Per sheet (by its root): its area, whether an edge of its triangles has other than
+        // two of them (it is not closed by itself), whether it touches an edge of three or
+        // more.
+        let n = self.tris.len();
+        let (mut area, mut open, mut touches) = (vec![0.0f64; n], vec![false; n], vec![false; n]);
+        for f in (0..n as u32).filter(|&f| self.tris[f as usize][0] != DEAD) {
+            let [a, b, c] = self.tris[f as usize].map(|x| self.pos[x as usize]);
+            area[sheet[f as usize] as usize] += 0.5 * cross(a, b, c).length();
+        }
+        let mut own: Vec<u32> = Vec::new();
+        for run in &runs {
+            own.clear();
+            own.extend(run.iter().map(|e| sheet[e.2 as usize]));
+            own.sort_unstable();
+            for same in own.chunk_by(|a, b| a == b) {
+                let s = same[0] as usize;
+                open[s] |= same.len() != 2;
+                touches[s] |= run.len() >= 3;
+            }
+        }
+        let bubble = |f: u32| {
+            let s = sheet[f as usize] as usize;
+            touches[s] && !open[s]
+        };
+        // Clusters: bubbles joined across the non-manifold edges they share.
+        let mut cluster: Vec<u32> = (0..n as u32).collect();
+        for run in runs.iter().filter(|r| r.len() >= 3) {
+            let mut first = None;
+            for e in run.iter().filter(|e| bubble(e.2)) {
+                let s = sheet[e.2 as usize];
+                match first {
+                    None => first = Some(s),
+                    Some(a) => join(&mut cluster, a, s),
+                }
+            }
+        }
+        // Per cluster: the largest other sheet on its non-manifold edges (largest area, the
+        // first on ties: `larger`).
+        let larger = |a: u32, b: u32| {
+            area[a as usize]
+                .total_cmp(&area[b as usize])
+                .then(b.cmp(&a))
+                .is_gt()
+        };
+        let mut anchor: Vec<Option<u32>> = vec![None; n];
+        for run in runs.iter().filter(|r| r.len() >= 3) {
+            if let Some(e) = run.iter().find(|e| bubble(e.2)) {
+                let c = root(&mut cluster, sheet[e.2 as usize]) as usize;
+                for e in run.iter().filter(|e| !bubble(e.2)) {
+                    let s = sheet[e.2 as usize];
+                    if anchor[c].is_none_or(|a| larger(s, a)) {
+                        anchor[c] = Some(s);
+                    }
+                }
+            }
+        }
+        // The bubbles of each cluster, and their triangles, in triangle order.
+        let (mut index, mut at) = (vec![u32::MAX; n], vec![u32::MAX; n]);
+        let mut members: Vec<(u32, Vec<Sheet>)> = Vec::new();
+        for f in (0..n as u32).filter(|&f| self.tris[f as usize][0] != DEAD && bubble(f)) {
+            let s = sheet[f as usize];
+            let c = root(&mut cluster, s);
+            if index[c as usize] == u32::MAX {
+                index[c as usize] = members.len() as u32;
+                members.push((c, Vec::new()));
+            }
+            let sheets = &mut members[index[c as usize] as usize].1;
+            if at[s as usize] == u32::MAX {
+                at[s as usize] = sheets.len() as u32;
+                sheets.push((s, Vec::new()));
+            }
+            sheets[at[s as usize] as usize].1.push(f);
+        }
+        let mut out = Vec::new();
+        for (c, mut sheets) in members {
+            // The largest sheet of the cluster and the sheets it hangs on stays (largest area,
+            // the first on ties): when it is a bubble, it is the surface the others hang on, as
+            // pruning keeps the largest component.
+            let mut largest = 0;
+            for i in 1..sheets.len() {
+                if larger(sheets[i].0, sheets[largest].0) {
+                    largest = i;
+                }
+            }
+            if anchor[c as usize].is_none_or(|a| larger(sheets[largest].0, a)) {
+                sheets.remove(largest);
+            }
+            if sheets.is_empty() {
+                continue;
+            }
+            let count = sheets.len();
+            let mut faces: Vec<u32> = sheets.into_iter().flat_map(|(_, f)| f).collect();
+            faces.sort_unstable();
+            let triangles = faces.iter().map(|&f| self.weight(f)).sum();
+            out.push(Cluster {
+                faces,
+                triangles,
+                sheets: count,
+            });
+        }
+        out.retain(|c| self.opens_no_hole(&c.faces));
+        out
+    }
+
+    /// Whether removing `faces` (ascending) leaves no edge of theirs with exactly one output
+    /// triangle: a triangle that stays counts with its twins ([`crate::twins`]), so that a
+    /// back-to-back pair left on an edge (two triangles of the output there) opens no hole.
+    fn opens_no_hole(&self, faces: &[u32]) -> bool {
+        let gone = |f: u32| faces.binary_search(&f).is_ok();
+        faces.iter().all(|&f| {
+            let t = self.tris[f as usize];
+            (0..3).all(|k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let left: usize = self
+                    .faces(a)
+                    .iter()
+                    .filter(|&&g| !gone(g) && self.tris[g as usize].contains(&b))
+                    .map(|&g| self.weight(g))
+                    .sum();
+                left != 1
+            })
+        })
+    }
+
+    /// The width of removing `faces` (ascending), squared, in diagonals² (see the module doc);
+    /// any value above `bound_sq` once it is known to exceed it.
+    fn removal_width_sq(&self, faces: &[u32], bound_sq: f64) -> f64 {
+        let gone = |f: u32| faces.binary_search(&f).is_ok();
+        let mut vertices: Vec<u32> = faces.iter().flat_map(|&f| self.tris[f as usize]).collect();
+        vertices.sort_unstable();
+        vertices.dedup();
+        let mut stays: Vec<u32> = vertices
+            .iter()
+            .flat_map(|&v| self.faces(v).iter().copied())
+            .filter(|&g| !gone(g))
+            .collect();
+        stays.sort_unstable();
+        stays.dedup();
+        let stays: Vec<[DVec3; 3]> = stays
+            .iter()
+            .map(|&g| self.tris[g as usize].map(|x| self.pos[x as usize]))
+            .collect();
+        let mut samples: Vec<DVec3> = vertices
+            .iter()
+            .filter(|&&v| self.faces(v).iter().all(|&g| gone(g)))
+            .map(|&v| self.pos[v as usize])
+            .collect();
+        for &f in faces {
+            let [a, b, c] = self.tris[f as usize].map(|x| self.pos[x as usize]);
+            samples.extend([
+                (a + b + c) / 3.0,
+                (a + b) * 0.5,
+                (b + c) * 0.5,
+                (c + a) * 0.5,
+            ]);
+        }
+        let mut width_sq: f64 = 0.0;
+        for p in samples {
+            let mut nearest = f64::INFINITY;
+            for &[a, b, c] in &stays {
+                nearest = nearest.min((closest_on_triangle(p, a, b, c) - p).length_squared());
+                // This sample cannot raise the width any more.
+                if nearest <= width_sq {
+                    break;
+                }
+            }
+            width_sq = width_sq.max(nearest);
+            if width_sq > bound_sq {
+                break;
+            }
+        }
+        width_sq
+    }
+
+    /// Removes the clusters of bubbles whose width is at most `bound_sq` (squared, in
+    /// diagonals²), each as long as it leaves at least the target, in rounds until none goes
+    /// (a removal can join sheets into new bubbles); records each cluster as one entry
+    /// ([`crate::Collapse::bubble`]) and classifies the vertices it touched again. Returns the
+    /// triangles removed.
+    pub(crate) fn remove_bubbles(&mut self, bound_sq: f64) -> usize {
+        let from = self.live;
+        loop {
+            let before = self.live;
+            for cluster in self.bubble_clusters() {
+                if self.live < self.target + cluster.triangles {
+                    continue;
+                }
+                let width_sq = self.removal_width_sq(&cluster.faces, bound_sq);
+                if width_sq > bound_sq {
+                    continue;
+                }
+                self.remove_cluster(&cluster, width_sq);
+            }
+            if self.live == before {
+                break;
+            }
+        }
+        from - self.live
+    }
+
+    /// Removes `cluster` (of width `width_sq`, see [`State::removal_width_sq`]).
+    fn remove_cluster(&mut self, cluster: &Cluster, width_sq: f64) {
+        let mut vertices: Vec<u32> = cluster
+            .faces
+            .iter()
+            .flat_map(|&f| self.tris[f as usize])
+            .collect();
+        vertices.sort_unstable();
+        vertices.dedup();
+        for &f in &cluster.faces {
+            for v in self.tris[f as usize] {
+                self.lists.remove(v, f);
+            }
+            self.live -= self.weight(f);
+            self.live_twins -= self.weight(f) - 1;
+            self.tris[f as usize] = [DEAD; 3];
+        }
+        // The input triangles that go: each removed triangle and its twins.
+        let mut input: Vec<u32> = cluster.faces.clone();
+        input.extend(
+            self.twins
+                .twins
+                .iter()
+                .filter(|tw| cluster.faces.binary_search(&tw.primary).is_ok())
+                .map(|tw| tw.face),
+        );
+        input.sort_unstable();
+        let anchor = vertices[0];
+        self.record.push_bubble(
+            &input,
+            anchor,
+            self.out_pos[anchor as usize],
+            self.live,
+            width_sq.sqrt() as f32,
+        );
+        self.largest_error_sq = self.largest_error_sq.max(width_sq);
+        self.bubbles.sheets += cluster.sheets;
+        self.bubbles.triangles += cluster.triangles;
+        let (mut around, mut parent, mut classes) = (Vec::new(), Vec::new(), Vec::new());
+        for v in vertices {
+            if self.faces(v).is_empty() {
+                self.dead[v as usize] = true;
+                continue;
+            }
+            if self.kind[v as usize] == VertexKind::Locked {
+                continue;
+            }
+            let mut new = self.classify(v, &mut around, &mut parent, &mut classes).0;
+            if matches!(new, VertexKind::Border | VertexKind::Rim) {
+                if self.lock_border {
+                    new = VertexKind::Locked;
+                } else {
+                    self.has_border = true;
+                }
+            }
+            self.kind[v as usize] = new;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_points_on_a_triangle() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        let near = |p: DVec3| closest_on_triangle(p, a, b, c);
+        assert_eq!(
+            near(DVec3::new(0.25, 0.25, 1.0)),
+            DVec3::new(0.25, 0.25, 0.0)
+        );
+        assert_eq!(near(DVec3::new(-1.0, -1.0, 0.0)), a);
+        assert_eq!(near(DVec3::new(2.0, -0.5, 0.0)), b);
+        assert_eq!(near(DVec3::new(0.5, -1.0, 3.0)), DVec3::new(0.5, 0.0, 0.0));
+        assert_eq!(near(DVec3::new(1.0, 1.0, 0.0)), DVec3::new(0.5, 0.5, 0.0));
+    }
+}

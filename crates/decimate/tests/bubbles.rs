@@ -1,0 +1,380 @@
+//! `Stage::Bubbles`: closed sheets hanging on non-manifold edges go when they are thinner than
+//! the level's error. The shapes are built here: a flat grid with a ribbon of flat tetrahedra
+//! zipped along one of its lines (the office chair of ../shared has three such ribbons), the
+//! same grid with a closed pillow of zero thickness standing on that line, and the book of
+//! pages of tests/curves.rs (non-manifold, but no sheet of it is closed).
+
+use curvlod_decimate::{simplify, Engine, Simplified, SimplifyOptions, Stage, StopReason, Target};
+use curvlod_mesh::{Mesh, Vec3};
+
+mod support;
+use support::{on_threads, shared_mesh};
+
+const ENGINES: [Engine; 2] = [Engine::Greedy, Engine::Passes];
+
+/// Quads per side of the grid (the unit square in z = 0).
+const GRID: usize = 16;
+/// The grid row the ribbon and the pillow stand on, and the columns they span.
+const ROW: usize = GRID / 2;
+const FROM: usize = 2;
+const TO: usize = 14;
+
+/// The unit grid: its positions and triangles; vertex `(i, j)` is `j * (GRID + 1) + i`.
+fn grid() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = GRID + 1;
+    let at = |i: usize, j: usize| (j * n + i) as u32;
+    let mut positions = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            positions.push(Vec3::new(
+                i as f32 / GRID as f32,
+                j as f32 / GRID as f32,
+                0.0,
+            ));
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..GRID {
+        for i in 0..GRID {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    (positions, triangles)
+}
+
+/// The grid's vertex on the ribbon's row at column `i`.
+fn spine(i: usize) -> u32 {
+    (ROW * (GRID + 1) + i) as u32
+}
+
+/// The grid with a ribbon of `width` standing on row `ROW` from column `FROM` to `TO`: a chain
+/// of flat closed tetrahedra `(s_k, s_k+1, p_k+1, p_k)`, each with its four faces, `p_k` the
+/// point `width` above the spine's `s_k`. Each spine edge has four triangles (two of the grid,
+/// two of its tetrahedron), each rung `s_k p_k` between two tetrahedra four too.
+fn ribbon(width: f32) -> Mesh {
+    let (mut positions, mut triangles) = grid();
+    let top: Vec<u32> = (FROM..=TO)
+        .map(|i| {
+            let s = positions[spine(i) as usize];
+            positions.push(s + Vec3::new(0.0, 0.0, width));
+            positions.len() as u32 - 1
+        })
+        .collect();
+    for k in 0..TO - FROM {
+        let (a, b) = (spine(FROM + k), spine(FROM + k + 1));
+        let (c, d) = (top[k + 1], top[k]);
+        triangles.extend([[a, c, b], [a, b, d], [a, d, c], [b, c, d]]);
+    }
+    Mesh::from_triangles(positions, triangles).unwrap()
+}
+
+/// The grid with a closed pillow of zero thickness and `height` standing on row `ROW` from
+/// column `FROM` to `TO`: a front and a back sheet of `(TO − FROM) × rows` quads over the same
+/// rectangle of the plane y = const, sharing its rim (the bottom of the rim is the grid's row),
+/// each with its own interior vertices.
+fn pillow(height: f32, rows: usize) -> Mesh {
+    let (mut positions, mut triangles) = grid();
+    let cols = TO - FROM;
+    let mut rim = std::collections::HashMap::new();
+    let mut sheets = [Vec::new(), Vec::new()];
+    for (side, sheet) in sheets.iter_mut().enumerate() {
+        for r in 0..=rows {
+            for c in 0..=cols {
+                let on_rim = r == 0 || r == rows || c == 0 || c == cols;
+                let v = if r == 0 {
+                    spine(FROM + c)
+                } else if on_rim && side == 1 {
+                    rim[&(r, c)]
+                } else {
+                    let base = positions[spine(FROM + c) as usize];
+                    positions.push(base + Vec3::new(0.0, 0.0, height * r as f32 / rows as f32));
+                    positions.len() as u32 - 1
+                };
+                if on_rim {
+                    rim.insert((r, c), v);
+                }
+                sheet.push(v);
+            }
+        }
+    }
+    let at = |r: usize, c: usize| r * (cols + 1) + c;
+    for (side, sheet) in sheets.iter().enumerate() {
+        for r in 0..rows {
+            for c in 0..cols {
+                let (a, b) = (sheet[at(r, c)], sheet[at(r, c + 1)]);
+                let (d, e) = (sheet[at(r + 1, c + 1)], sheet[at(r + 1, c)]);
+                if side == 0 {
+                    triangles.extend([[a, b, d], [a, d, e]]);
+                } else {
+                    triangles.extend([[a, d, b], [a, e, d]]);
+                }
+            }
+        }
+    }
+    Mesh::from_triangles(positions, triangles).unwrap()
+}
+
+/// Every triangle of `m` again with the opposite winding (a double-sided mesh).
+fn double_sided(m: &Mesh) -> Mesh {
+    let mut triangles = m.triangles().to_vec();
+    triangles.extend(m.triangles().iter().map(|t| [t[0], t[2], t[1]]));
+    Mesh::from_triangles(m.positions().to_vec(), triangles).unwrap()
+}
+
+fn options(engine: Engine, ratio: f32, max_error: f32, ladder: Vec<Stage>) -> SimplifyOptions {
+    SimplifyOptions::default()
+        .with_engine(engine)
+        .with_target(Target::Ratio(ratio))
+        .with_max_error(Some(max_error))
+        .with_ladder(ladder)
+}
+
+/// The default ladder without `Stage::Bubbles`.
+fn without_bubbles() -> Vec<Stage> {
+    Stage::AUTO
+        .iter()
+        .copied()
+        .filter(|&s| s != Stage::Bubbles)
+        .collect()
+}
+
+fn run(m: &Mesh, o: &SimplifyOptions) -> Simplified {
+    simplify(m, o).unwrap()
+}
+
+/// Every level the record holds, replayed in one pass and one by one, against the counts the
+/// record gives; the last one against the run's output.
+fn replays_every_level(m: &Mesh, out: &Simplified) {
+    let mut targets: Vec<usize> = out
+        .record
+        .collapses()
+        .iter()
+        .map(|c| c.triangles_after as usize)
+        .collect();
+    targets.dedup();
+    let levels = out.record.levels(m, &targets).unwrap();
+    for (level, &t) in levels.iter().zip(&targets) {
+        assert_eq!(level.triangle_count(), t);
+        assert_eq!(level, &out.record.replay(m, t).unwrap());
+        assert_eq!(out.record.input_faces(m, t).len(), t);
+    }
+    assert_eq!(levels.last(), Some(&out.mesh));
+}
+
+#[test]
+fn the_default_ladder_removes_bubbles_last() {
+    // Last, so that every level the stages before reach stays theirs.
+    assert_eq!(Stage::AUTO.last(), Some(&Stage::Bubbles));
+    assert!(Stage::ALL.contains(&Stage::Bubbles));
+    assert_eq!(Stage::Bubbles.name(), "bubbles");
+}
+
+#[test]
+fn a_thin_ribbon_of_flat_tetrahedra_goes_and_the_grid_reaches_its_target() {
+    let m = ribbon(0.02);
+    let tetrahedra = TO - FROM;
+    for engine in ENGINES {
+        let ratio = 0.02;
+        let target = curvlod_decimate::target_triangles(Target::Ratio(ratio), m.triangle_count());
+        // Without the stage every vertex on the ribbon is pinned: the ribbon's triangles
+        // and the grid's around it stay.
+        let old = run(&m, &options(engine, ratio, 0.05, without_bubbles()));
+        assert!(
+            old.report.triangles >= 4 * tetrahedra + 2 * (TO - FROM),
+            "{engine:?} {:?}",
+            old.report
+        );
+        assert_ne!(old.report.stop, StopReason::TargetReached);
+        let new = run(&m, &options(engine, ratio, 0.05, Stage::AUTO.to_vec()));
+        let r = &new.report;
+        // On it, or one above it: most collapses remove two triangles.
+        assert!(
+            (target..=target + 1).contains(&r.triangles),
+            "{engine:?} {r:?}"
+        );
+        assert_eq!(
+            (r.bubbles.sheets, r.bubbles.triangles),
+            (tetrahedra, 4 * tetrahedra),
+            "{engine:?} {r:?}"
+        );
+        assert!(r.relaxed.iter().any(|x| x.stage == Stage::Bubbles), "{r:?}");
+        // Its width, as a fraction of the bounding box's diagonal (√2 and a little).
+        assert!(r.max_error <= 0.05, "{r:?}");
+        let t = new.mesh.topology_report();
+        assert_eq!(
+            (
+                t.nonmanifold_edges,
+                t.nonmanifold_vertices,
+                t.misoriented_edges
+            ),
+            (0, 0, 0),
+            "{engine:?} {t:?}"
+        );
+        assert!(new.mesh.positions().iter().all(|p| p.z.abs() < 1e-6));
+        // One entry per ribbon (the tetrahedra share rungs: they go together), which drops
+        // every ribbon triangle of the input from there on.
+        let entries: Vec<usize> = (0..new.record.collapses().len())
+            .filter(|&i| new.record.collapses()[i].bubble)
+            .collect();
+        assert_eq!(entries.len(), 1, "{engine:?}");
+        let gone: Vec<usize> = new.record.removed_faces(entries[0]).collect();
+        let ribbon_faces: Vec<usize> = (2 * GRID * GRID..m.triangle_count()).collect();
+        assert_eq!(gone, ribbon_faces);
+        let after = new.record.collapses()[entries[0]].triangles_after as usize;
+        assert!(new
+            .record
+            .input_faces(&m, after)
+            .iter()
+            .all(|&f| f < 2 * GRID * GRID));
+        replays_every_level(&m, &new);
+    }
+}
+
+#[test]
+fn a_ribbon_wider_than_the_error_bound_stays() {
+    let m = ribbon(0.02);
+    for engine in ENGINES {
+        // The ribbon is 0.02 / √2 ≈ 0.014 of the diagonal wide.
+        let with = run(&m, &options(engine, 0.02, 0.005, Stage::AUTO.to_vec()));
+        let without = run(&m, &options(engine, 0.02, 0.005, without_bubbles()));
+        assert_eq!(with.report.bubbles.sheets, 0, "{:?}", with.report);
+        assert_eq!(with.mesh, without.mesh, "{engine:?}");
+    }
+}
+
+#[test]
+fn a_double_sided_ribbon_goes_with_its_back_sides() {
+    let m = double_sided(&ribbon(0.02));
+    let tetrahedra = TO - FROM;
+    for engine in ENGINES {
+        let ratio = 0.02;
+        let target = curvlod_decimate::target_triangles(Target::Ratio(ratio), m.triangle_count());
+        let out = run(&m, &options(engine, ratio, 0.05, Stage::AUTO.to_vec()));
+        let r = &out.report;
+        // A collapse removes two or four triangles of the output (each with its back side).
+        assert!(
+            (target..=target + 4).contains(&r.triangles),
+            "{engine:?} {r:?}"
+        );
+        assert_eq!(
+            (r.bubbles.sheets, r.bubbles.triangles),
+            (tetrahedra, 8 * tetrahedra),
+            "{engine:?} {r:?}"
+        );
+        replays_every_level(&m, &out);
+    }
+}
+
+#[test]
+fn a_large_flat_closed_pillow_stays_and_a_thin_one_goes() {
+    for engine in ENGINES {
+        // As high as half the grid: removing it would move the surface by 0.35 diagonals.
+        let tall = pillow(0.5, 4);
+        let with = run(&tall, &options(engine, 0.02, 0.05, Stage::AUTO.to_vec()));
+        let without = run(&tall, &options(engine, 0.02, 0.05, without_bubbles()));
+        assert_eq!(with.report.bubbles.sheets, 0, "{:?}", with.report);
+        assert_eq!(with.mesh, without.mesh, "{engine:?}");
+        assert!(with.mesh.topology_report().nonmanifold_edges > 0);
+        let alone = run(&tall, &options(engine, 0.02, 0.05, vec![Stage::Bubbles]));
+        let strict = run(&tall, &options(engine, 0.02, 0.05, Vec::new()));
+        assert_eq!(alone.report.bubbles.sheets, 0, "{:?}", alone.report);
+        assert_eq!(alone.mesh, strict.mesh, "{engine:?}");
+        // The same pillow 0.01 high goes (one sheet: its front and back meet along its rim),
+        // what the strict rules left of it (its inner vertices are manifold). The stage alone:
+        // in the default ladder, the curves stage before it shrinks this one away as well.
+        let low = pillow(0.01, 4);
+        let out = run(&low, &options(engine, 0.02, 0.05, vec![Stage::Bubbles]));
+        let r = &out.report;
+        assert_eq!(r.bubbles.sheets, 1, "{engine:?} {r:?}");
+        assert!(r.bubbles.triangles > 0, "{engine:?} {r:?}");
+        assert_eq!(out.mesh.topology_report().nonmanifold_edges, 0);
+        assert!(out.mesh.positions().iter().all(|p| p.z.abs() < 1e-6));
+        replays_every_level(&low, &out);
+    }
+}
+
+#[test]
+fn bubbles_come_out_the_same_on_one_thread_and_on_four() {
+    for m in [ribbon(0.02), double_sided(&ribbon(0.02)), pillow(0.01, 4)] {
+        for engine in ENGINES {
+            for ratio in [0.1, 0.02] {
+                let o = options(engine, ratio, 0.05, Stage::AUTO.to_vec());
+                let one = on_threads(1, || run(&m, &o));
+                let four = on_threads(4, || run(&m, &o));
+                assert_eq!(one, four, "{engine:?} {ratio}");
+            }
+        }
+    }
+}
+
+/// Three pages meeting along a straight spine (tests/curves.rs has them along an arc): every
+/// spine edge has three triangles, every page a border.
+fn book() -> Mesh {
+    let (spine, rows) = (12usize, 5usize);
+    let mut positions: Vec<Vec3> = (0..=spine)
+        .map(|i| Vec3::new(i as f32 / spine as f32, 0.0, 0.0))
+        .collect();
+    let mut triangles = Vec::new();
+    for p in 0..3 {
+        let angle = p as f32 * 2.0 * std::f32::consts::PI / 3.0;
+        let away = Vec3::new(0.0, angle.cos(), angle.sin());
+        let first = positions.len() as u32;
+        for i in 0..=spine {
+            for j in 1..=rows {
+                positions.push(positions[i] + away * (0.5 * j as f32 / rows as f32));
+            }
+        }
+        let at = |i: usize, j: usize| {
+            if j == 0 {
+                i as u32
+            } else {
+                first + (i * rows + j - 1) as u32
+            }
+        };
+        for i in 0..spine {
+            for j in 0..rows {
+                let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+                triangles.extend([[a, b, c], [a, c, d]]);
+            }
+        }
+    }
+    Mesh::from_triangles(positions, triangles).unwrap()
+}
+
+#[test]
+fn a_book_of_pages_is_not_a_bubble() {
+    let m = book();
+    for engine in ENGINES {
+        for ratio in [0.1, 0.02] {
+            let with = run(&m, &options(engine, ratio, 0.05, Stage::AUTO.to_vec()));
+            let without = run(&m, &options(engine, ratio, 0.05, without_bubbles()));
+            assert_eq!(with.report.bubbles.sheets, 0);
+            assert_eq!(with.mesh, without.mesh, "{engine:?} {ratio}");
+            assert_eq!(with.record, without.record, "{engine:?} {ratio}");
+        }
+    }
+}
+
+#[test]
+fn the_office_chair_reaches_its_lod_targets() {
+    let Some(m) = shared_mesh("meshlab/sample/office_chair.obj") else {
+        return;
+    };
+    for engine in ENGINES {
+        let o = SimplifyOptions::default()
+            .with_engine(engine)
+            .with_target(Target::Ratio(0.02))
+            .with_seams(curvlod_decimate::Seams::Auto);
+        let out = run(&m, &o);
+        let r = &out.report;
+        // On it, or one above (within 1 %, as tools/reach.py counts a level reached).
+        assert!(
+            (r.target_triangles..=r.target_triangles + 1).contains(&r.triangles),
+            "{engine:?} {r:?}"
+        );
+        assert!(r.bubbles.sheets > 0, "{r:?}");
+        assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
+    }
+}
