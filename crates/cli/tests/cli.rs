@@ -505,3 +505,81 @@ fn lod_takes_the_ladder_too_and_its_coarsest_level_says_which_stages_it_needed()
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// A 16 × 16 grid of the unit square with a ribbon of 12 flat closed tetrahedra, 0.02 high,
+/// zipped along its middle row (tests/bubbles.rs of the decimate crate builds the same).
+fn grid_with_ribbon(dir: &std::path::Path) -> std::path::PathBuf {
+    let n = 17;
+    let mut text = String::new();
+    for j in 0..n {
+        for i in 0..n {
+            text += &format!("v {} {} 0\n", i as f32 / 16.0, j as f32 / 16.0);
+        }
+    }
+    let spine = |i: usize| 8 * n + i + 1;
+    for i in 2..=14 {
+        text += &format!("v {} 0.5 0.02\n", i as f32 / 16.0);
+    }
+    let top = |i: usize| n * n + (i - 2) + 1;
+    for j in 0..16 {
+        for i in 0..16 {
+            let (a, b, c, d) = (
+                j * n + i + 1,
+                j * n + i + 2,
+                (j + 1) * n + i + 2,
+                (j + 1) * n + i + 1,
+            );
+            text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    for i in 2..14 {
+        let (a, b, c, d) = (spine(i), spine(i + 1), top(i + 1), top(i));
+        text += &format!("f {a} {c} {b}\nf {a} {b} {d}\nf {a} {d} {c}\nf {b} {c} {d}\n");
+    }
+    let path = dir.join("ribbon.obj");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn the_ladder_removes_a_ribbon_of_flat_tetrahedra_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let ribbon = grid_with_ribbon(dir.path());
+    let out = dir.path().join("out.obj");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "simplify",
+            ribbon.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--ratio",
+            "0.02",
+            "--max-error",
+            "0.05",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = curvlod(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let auto = run(&["--seams", "auto"]);
+    assert_eq!(auto["bubbles"]["sheets"], 12, "{auto}");
+    assert_eq!(auto["bubbles"]["triangles"], 48, "{auto}");
+    let stages: Vec<&str> = auto["relaxed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["stage"].as_str().unwrap())
+        .collect();
+    assert!(stages.contains(&"bubbles"), "{auto}");
+    let target = auto["target_triangles"].as_u64().unwrap();
+    assert!(auto["triangles"].as_u64().unwrap() <= target + 1, "{auto}");
+    let back = curvlod(&["info", out.to_str().unwrap(), "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
+    assert_eq!(info["nonmanifold_edges"], 0, "{info}");
+    // A ladder without the stage keeps the ribbon.
+    let kept = run(&["--ladder", "seams,prune,turn"]);
+    assert_eq!(kept["bubbles"]["sheets"], 0, "{kept}");
+    assert!(kept["triangles"].as_u64().unwrap() > 48, "{kept}");
+}

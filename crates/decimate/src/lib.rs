@@ -28,7 +28,8 @@
 //! 2002, for why a near-greedy order loses little). Both are loops over the same pieces, one
 //! module each: the shared state and its set-up (`state`, `setup`), the per-position triangle
 //! lists (`adjacency`), costing a candidate (`candidate`), the validity checks (`validity`),
-//! performing a collapse (`collapse`) and the record (`record`); `greedy` and `passes` hold
+//! performing a collapse (`collapse`), removing bubbles (`bubbles`) and the record
+//! (`record`); `greedy` and `passes` hold
 //! only their own order and bookkeeping. Before either runs, triangles over the same three
 //! positions (back-to-back sheets, duplicates) are set aside to follow their first copy
 //! (`twins`), and inconsistently wound components are wound consistently for the run
