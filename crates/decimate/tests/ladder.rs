@@ -132,19 +132,25 @@ fn turned_over_at(input: &Mesh, out: &Simplified, level: &Mesh, triangles: usize
         x
     }
     let collapses = out.record.collapses();
-    for c in collapses
+    // Triangles a removal of bubbles took ([`Stage::Bubbles`]).
+    let mut gone = vec![false; input.triangle_count()];
+    for (i, c) in collapses
         .iter()
-        .take_while(|c| c.triangles_after as usize >= triangles)
+        .enumerate()
+        .take_while(|(_, c)| c.triangles_after as usize >= triangles)
     {
         parent[c.removed as usize] = c.kept;
+        for f in out.record.removed_faces(i) {
+            gone[f] = true;
+        }
     }
     let survivors: Vec<usize> = input
         .triangles()
         .iter()
         .enumerate()
-        .filter(|(_, t)| {
+        .filter(|&(f, t)| {
             let r = t.map(|v| root(&parent, v));
-            r[0] != r[1] && r[1] != r[2] && r[0] != r[2]
+            !gone[f] && r[0] != r[1] && r[1] != r[2] && r[0] != r[2]
         })
         .map(|(f, _)| f)
         .collect();
