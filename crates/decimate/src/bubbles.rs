@@ -2,13 +2,16 @@
 //! the level's error ([`crate::Stage::Bubbles`]).
 //!
 //! A *sheet* is a maximal set of live triangles connected across edges of exactly two
-//! triangles. A *bubble* is a sheet closed by itself (every edge of its triangles has exactly
-//! two of them) that touches at least one edge of three or more triangles. A flat tetrahedron
-//! zipped onto a surface along one of its edges is one (its four faces are one sheet, bounded
-//! only by non-manifold edges); so is a closed pillow standing on a surface along a line.
-//! Nothing near them collapses: every vertex on a non-manifold edge is pinned. A membrane
-//! across a tube (one triangle on three edges of the tube) is not one: none of its edges has
-//! two of its triangles.
+//! triangles. A *bubble* is a sheet that touches at least one edge of three or more triangles
+//! and has no boundary edge, nor an edge with three or more of its own triangles: every edge of
+//! its triangles has two of them, or one on an edge of three or more triangles. Either it is
+//! closed by itself (two of its triangles on every edge): a flat tetrahedron zipped onto a
+//! surface along one of its edges (its four faces are one sheet, bounded only by non-manifold
+//! edges), a closed pillow standing on a surface along a line. Or it is open only onto
+//! non-manifold edges and rises off the other sheets (a vertex of its triangles is on none of
+//! theirs): a cap on a surface, a blister. Nothing near them collapses: every vertex on a
+//! non-manifold edge is pinned. A membrane across a tube (one triangle on three edges of the
+//! tube) is not one: every vertex of it is on the tube.
 //!
 //! Bubbles that share non-manifold edges (a chain of tetrahedra, each sharing an edge with the
 //! next) are decided together, as one *cluster*: every bubble of it goes, or none. Of the
@@ -30,15 +33,18 @@
 //!   far from what stays as it is wide, and stays. With nothing left around it, the width is
 //!   infinite.
 //!
-//! The kept vertices keep the planes of the removed triangles in their quadrics, as the
-//! vertices of a collapse keep the planes of the triangles it retires; the removal's width
-//! enters the run's largest error, as a pruned component's error does. The vertices the
+//! The planes of the removed triangles leave the quadrics of the vertices that stay, where they
+//! are the planes the set-up put there (the triangle and its positions as in the input): what
+//! went is no longer a surface to stay near, and a cap's steep planes would otherwise pull the
+//! surface under it off its plane. The removal's width enters the run's largest error, as a
+//! pruned component's error does. The vertices the
 //! removal touched are classified again: those whose edges are manifold now may collapse.
 
 use glam::DVec3;
 
 use crate::adjacency::DEAD;
 use crate::kinds::VertexKind;
+use crate::quadric::{triangle_weight, Quadric};
 use crate::state::State;
 use crate::validity::cross;
 
@@ -138,14 +144,26 @@ impl State<'_> {
             let r = root(&mut sheet, f);
             sheet[f as usize] = r;
         }
-        // Per sheet (by its root): its area, whether an edge of its triangles has other than
-        // two of them (it is not closed by itself), whether it touches an edge of three or
-        // more.
+        // Per sheet (by its root): its area; whether it is torn (an edge of its triangles is a
+        // boundary edge or has three or more of them); whether it is open (an edge of three or
+        // more triangles has one of its own); whether it rises off the other sheets (a vertex
+        // of its triangles is on no other sheet's); whether it touches an edge of three or
+        // more triangles.
         let n = self.tris.len();
-        let (mut area, mut open, mut touches) = (vec![0.0f64; n], vec![false; n], vec![false; n]);
+        let mut area = vec![0.0f64; n];
+        let (mut torn, mut open) = (vec![false; n], vec![false; n]);
+        let (mut rises, mut touches) = (vec![false; n], vec![false; n]);
         for f in (0..n as u32).filter(|&f| self.tris[f as usize][0] != DEAD) {
             let [a, b, c] = self.tris[f as usize].map(|x| self.pos[x as usize]);
             area[sheet[f as usize] as usize] += 0.5 * cross(a, b, c).length();
+        }
+        for v in 0..self.pos.len() as u32 {
+            if let Some((&first, rest)) = self.faces(v).split_first() {
+                let s = sheet[first as usize];
+                if rest.iter().all(|&f| sheet[f as usize] == s) {
+                    rises[s as usize] = true;
+                }
+            }
         }
         let mut own: Vec<u32> = Vec::new();
         for run in &runs {
@@ -154,13 +172,14 @@ impl State<'_> {
             own.sort_unstable();
             for same in own.chunk_by(|a, b| a == b) {
                 let s = same[0] as usize;
-                open[s] |= same.len() != 2;
+                torn[s] |= same.len() > 2 || run.len() == 1;
+                open[s] |= same.len() == 1 && run.len() >= 3;
                 touches[s] |= run.len() >= 3;
             }
         }
         let bubble = |f: u32| {
             let s = sheet[f as usize] as usize;
-            touches[s] && !open[s]
+            touches[s] && !torn[s] && (!open[s] || rises[s])
         };
         // Clusters: bubbles joined across the non-manifold edges they share.
         let mut cluster: Vec<u32> = (0..n as u32).collect();
@@ -338,6 +357,37 @@ impl State<'_> {
         from - self.live
     }
 
+    /// Takes the plane of live triangle `f` back out of its vertices' quadrics, when it is the
+    /// plane [`State::init_quadrics`] put there: `f` is over its input positions, none of which
+    /// moved, and the importance does not scale the quadrics ([`crate::GuidanceForm::Quadric`]).
+    /// Otherwise the plane stays, as a collapse's vertices keep the planes of the triangles it
+    /// retires.
+    fn forget_plane(&mut self, f: u32) {
+        if self.guidance == crate::GuidanceForm::Quadric && self.lambda > 0.0 {
+            return;
+        }
+        let t = self.tris[f as usize];
+        let input = self.mesh.triangles()[f as usize];
+        let unmoved = |v: u32| {
+            let p = self.mesh.positions()[v as usize].as_dvec3();
+            (p - self.origin) / self.diagonal == self.pos[v as usize]
+        };
+        if !t.iter().all(|v| input.contains(v) && unmoved(*v)) {
+            return;
+        }
+        let [a, b, c] = t.map(|x| self.pos[x as usize]);
+        let n = cross(a, b, c);
+        let len = n.length();
+        if len <= 0.0 {
+            return;
+        }
+        let unit = n / len;
+        let plane = Quadric::from_plane(unit, -unit.dot(a), triangle_weight(0.5 * len));
+        for v in t {
+            self.quadric[v as usize].add(&plane.scaled(-1.0));
+        }
+    }
+
     /// Removes `cluster` (of width `width_sq`, see [`State::removal_width_sq`]).
     fn remove_cluster(&mut self, cluster: &Cluster, width_sq: f64) {
         let mut vertices: Vec<u32> = cluster
@@ -348,6 +398,7 @@ impl State<'_> {
         vertices.sort_unstable();
         vertices.dedup();
         for &f in &cluster.faces {
+            self.forget_plane(f);
             for v in self.tris[f as usize] {
                 self.lists.remove(v, f);
             }

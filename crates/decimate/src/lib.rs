@@ -159,10 +159,11 @@ pub enum Stage {
     /// collapsed further than the target needs ([`SimplifyReport::pruned`] counts them).
     Prune,
     /// Bubbles are removed: closed sheets hanging on non-manifold edges (a sheet is a maximal
-    /// set of triangles connected across edges of two triangles; a bubble has two of its own
-    /// triangles on every edge of its triangles and touches an edge of three or more), such as
-    /// a ribbon of flat tetrahedra zipped onto a surface, whose pinned vertices nothing can
-    /// collapse. Bubbles sharing non-manifold edges go together or not at all, the largest
+    /// set of triangles connected across edges of two triangles; a bubble touches an edge of
+    /// three or more triangles and has two of its own triangles on every other edge of its
+    /// triangles, or, with a vertex on no other sheet, one), such as a ribbon of flat
+    /// tetrahedra zipped onto a surface or a cap on a surface, whose pinned vertices nothing
+    /// can collapse. Bubbles sharing non-manifold edges go together or not at all, the largest
     /// sheet (by area) of them and of the sheets they hang on stays, nothing goes where an edge would be
     /// left with one triangle (no hole opens), and only when their width is within the level's
     /// error as

@@ -1,8 +1,9 @@
 //! `Stage::Bubbles`: closed sheets hanging on non-manifold edges go when they are thinner than
 //! the level's error. The shapes are built here: a flat grid with a ribbon of flat tetrahedra
 //! zipped along one of its lines (the office chair of ../shared has three such ribbons), the
-//! same grid with a closed pillow of zero thickness standing on that line, and the book of
-//! pages of tests/curves.rs (non-manifold, but no sheet of it is closed).
+//! same grid with a closed pillow of zero thickness standing on that line, the grid with caps
+//! on some of its triangles (blisters), and a book of pages as in tests/curves.rs
+//! (non-manifold, but every page has a border).
 
 use curvlod_decimate::{simplify, Engine, Simplified, SimplifyOptions, Stage, StopReason, Target};
 use curvlod_mesh::{Mesh, Vec3};
@@ -295,9 +296,84 @@ fn a_large_flat_closed_pillow_stays_and_a_thin_one_goes() {
     }
 }
 
+/// The grid with a cap of `height` over each of 9 of its triangles, away from its border and
+/// from each other: three triangles from the triangle's edges up to a point above its centroid
+/// (a blister). Each edge of a capped triangle has three triangles: two of the grid, one of
+/// its cap.
+fn capped(height: f32) -> (Mesh, usize) {
+    let (mut positions, mut triangles) = grid();
+    let mut caps = 0;
+    for j in (3..GRID - 2).step_by(5) {
+        for i in (3..GRID - 2).step_by(5) {
+            let [a, b, c] = triangles[2 * (j * GRID + i)];
+            let centroid =
+                (positions[a as usize] + positions[b as usize] + positions[c as usize]) / 3.0;
+            positions.push(centroid + Vec3::new(0.0, 0.0, height));
+            let apex = positions.len() as u32 - 1;
+            triangles.extend([[a, b, apex], [b, c, apex], [c, a, apex]]);
+            caps += 1;
+        }
+    }
+    (Mesh::from_triangles(positions, triangles).unwrap(), caps)
+}
+
+#[test]
+fn thin_caps_on_a_grid_go_and_tall_ones_stay() {
+    for engine in ENGINES {
+        let (low, caps) = capped(0.01);
+        assert_eq!(caps, 9);
+        assert_eq!(low.topology_report().nonmanifold_edges, 3 * caps);
+        let out = run(&low, &options(engine, 0.02, 0.05, Stage::AUTO.to_vec()));
+        let r = &out.report;
+        assert_eq!(
+            (r.bubbles.sheets, r.bubbles.triangles),
+            (caps, 3 * caps),
+            "{engine:?} {r:?}"
+        );
+        let t = out.mesh.topology_report();
+        assert_eq!(
+            (
+                t.nonmanifold_edges,
+                t.nonmanifold_vertices,
+                t.boundary_loops
+            ),
+            (0, 0, 1),
+            "{engine:?} {t:?}"
+        );
+        // The stages before may have left a vertex of the grid where an apex was (the caps'
+        // vertices are pinned, others collapse onto them); none is higher.
+        let highest = out.mesh.positions().iter().map(|p| p.z).fold(0.0, f32::max);
+        assert!(highest <= 0.01 + 1e-6, "{engine:?} {highest}");
+        replays_every_level(&low, &out);
+        // The stage alone reaches the target (in the default ladder the curves stage before
+        // it gives the capped triangles' edges the constraint planes of curves, and under the
+        // bound of 0.05 the grid stops a few triangles short).
+        let alone = run(&low, &options(engine, 0.02, 0.05, vec![Stage::Bubbles]));
+        let r = &alone.report;
+        assert_eq!(r.bubbles.sheets, caps, "{engine:?} {r:?}");
+        assert!(
+            (r.target_triangles..=r.target_triangles + 1).contains(&r.triangles),
+            "{engine:?} {r:?}"
+        );
+        assert_eq!(alone.mesh.topology_report().nonmanifold_edges, 0);
+        replays_every_level(&low, &alone);
+        // A third of the grid high: each would move the surface by 0.2 diagonals.
+        let (tall, _) = capped(0.3);
+        let with = run(&tall, &options(engine, 0.02, 0.05, Stage::AUTO.to_vec()));
+        let without = run(&tall, &options(engine, 0.02, 0.05, without_bubbles()));
+        assert_eq!(with.report.bubbles.sheets, 0, "{:?}", with.report);
+        assert_eq!(with.mesh, without.mesh, "{engine:?}");
+    }
+}
+
 #[test]
 fn bubbles_come_out_the_same_on_one_thread_and_on_four() {
-    for m in [ribbon(0.02), double_sided(&ribbon(0.02)), pillow(0.01, 4)] {
+    for m in [
+        ribbon(0.02),
+        double_sided(&ribbon(0.02)),
+        pillow(0.01, 4),
+        capped(0.01).0,
+    ] {
         for engine in ENGINES {
             for ratio in [0.1, 0.02] {
                 let o = options(engine, ratio, 0.05, Stage::AUTO.to_vec());
