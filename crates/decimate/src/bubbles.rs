@@ -40,6 +40,7 @@
 //! pruned component's error does. The vertices the
 //! removal touched are classified again: those whose edges are manifold now may collapse.
 
+use curvlod_mesh::closest_on_triangle;
 use glam::DVec3;
 
 use crate::adjacency::DEAD;
@@ -74,50 +75,6 @@ fn root(p: &mut [u32], mut x: u32) -> u32 {
 fn join(p: &mut [u32], a: u32, b: u32) {
     let (a, b) = (root(p, a), root(p, b));
     p[a.max(b) as usize] = a.min(b);
-}
-
-/// The point of triangle `abc` nearest `p` (Ericson, *Real-Time Collision Detection*, 5.1.5).
-fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    }
-    let denom = va + vb + vc;
-    if denom.abs() < f64::MIN_POSITIVE {
-        // A degenerate triangle: its nearest corner.
-        return [a, b, c]
-            .into_iter()
-            .min_by(|x, y| {
-                (*x - p)
-                    .length_squared()
-                    .total_cmp(&(*y - p).length_squared())
-            })
-            .unwrap_or(a);
-    }
-    a + ab * (vb / denom) + ac * (vc / denom)
 }
 
 impl State<'_> {
@@ -317,7 +274,7 @@ impl State<'_> {
         for p in samples {
             let mut nearest = f64::INFINITY;
             for &[a, b, c] in &stays {
-                nearest = nearest.min((closest_on_triangle(p, a, b, c) - p).length_squared());
+                nearest = nearest.min((closest_on_triangle(p, &[a, b, c]).0 - p).length_squared());
                 // This sample cannot raise the width any more.
                 if nearest <= width_sq {
                     break;
@@ -446,24 +403,5 @@ impl State<'_> {
             }
             self.kind[v as usize] = new;
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nearest_points_on_a_triangle() {
-        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
-        let near = |p: DVec3| closest_on_triangle(p, a, b, c);
-        assert_eq!(
-            near(DVec3::new(0.25, 0.25, 1.0)),
-            DVec3::new(0.25, 0.25, 0.0)
-        );
-        assert_eq!(near(DVec3::new(-1.0, -1.0, 0.0)), a);
-        assert_eq!(near(DVec3::new(2.0, -0.5, 0.0)), b);
-        assert_eq!(near(DVec3::new(0.5, -1.0, 3.0)), DVec3::new(0.5, 0.0, 0.0));
-        assert_eq!(near(DVec3::new(1.0, 1.0, 0.0)), DVec3::new(0.5, 0.5, 0.0));
     }
 }

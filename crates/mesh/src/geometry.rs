@@ -1,4 +1,4 @@
-//! Bounding boxes, the unit-cube normalization, and normals.
+//! Bounding boxes, the unit-cube normalization, normals, and the nearest point of a triangle.
 
 use glam::{DVec3, Vec3};
 
@@ -139,6 +139,69 @@ impl Mesh {
     }
 }
 
+/// The point of triangle `abc` nearest to `p`, with its barycentric coordinates: the
+/// Voronoi-region walk of Ericson, "Real-Time Collision Detection" (2005), §5.1.5 (vertex
+/// regions, then edge regions, then the face), in f64.
+pub fn closest_on_triangle(p: DVec3, [a, b, c]: &[DVec3; 3]) -> (DVec3, [f64; 3]) {
+    let (a, b, c) = (*a, *b, *c);
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, [1.0, 0.0, 0.0]);
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, [0.0, 1.0, 0.0]);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (a + ab * v, [1.0 - v, v, 0.0]);
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, [0.0, 0.0, 1.0]);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (a + ac * w, [1.0 - w, 0.0, w]);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (c - b) * w, [0.0, 1.0 - w, w]);
+    }
+    let sum = va + vb + vc;
+    if sum.is_nan() || sum <= 0.0 {
+        // A sliver whose area rounds away: the nearest of its edges' points.
+        return [(a, b, 0, 1), (b, c, 1, 2), (a, c, 0, 2)]
+            .into_iter()
+            .map(|(s, e, i, j)| {
+                let d = e - s;
+                let t = if d.length_squared() > 0.0 {
+                    ((p - s).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let mut barycentric = [0.0; 3];
+                barycentric[i] = 1.0 - t;
+                barycentric[j] = t;
+                (s + d * t, barycentric)
+            })
+            .min_by(|x, y| {
+                (p - x.0)
+                    .length_squared()
+                    .total_cmp(&(p - y.0).length_squared())
+            })
+            .expect("three edges");
+    }
+    let (v, w) = (vb / sum, vc / sum);
+    (a + ab * v + ac * w, [1.0 - v - w, v, w])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,5 +233,19 @@ mod tests {
         assert_eq!(m.face_area(0), 1.0);
         assert_eq!(m.face_normals()[0], Vec3::Z);
         assert!(m.vertex_normals().iter().all(|&n| n == Vec3::Z));
+    }
+
+    #[test]
+    fn nearest_points_on_a_triangle() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        let near = |p: DVec3| closest_on_triangle(p, &[a, b, c]).0;
+        assert_eq!(
+            near(DVec3::new(0.25, 0.25, 1.0)),
+            DVec3::new(0.25, 0.25, 0.0)
+        );
+        assert_eq!(near(DVec3::new(-1.0, -1.0, 0.0)), a);
+        assert_eq!(near(DVec3::new(2.0, -0.5, 0.0)), b);
+        assert_eq!(near(DVec3::new(0.5, -1.0, 3.0)), DVec3::new(0.5, 0.0, 0.0));
+        assert_eq!(near(DVec3::new(1.0, 1.0, 0.0)), DVec3::new(0.5, 0.5, 0.0));
     }
 }

@@ -23,7 +23,7 @@ pub mod shapes;
 mod topology;
 
 pub use builder::{MeshBuilder, Weld};
-pub use geometry::{Aabb, Normalization};
+pub use geometry::{closest_on_triangle, Aabb, Normalization};
 pub use glam::{Vec2, Vec3, Vec4};
 pub use progress::Progress;
 pub use topology::{component_floor, Edge, Topology, TopologyReport, TriangleFloor};

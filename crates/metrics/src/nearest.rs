@@ -10,7 +10,7 @@
 //! nearest point, the one trying every triangle finds
 //! (`tests::the_tree_finds_what_every_triangle_finds`).
 
-use curvlod_mesh::Mesh;
+use curvlod_mesh::{closest_on_triangle, Mesh};
 use glam::{DVec3, Vec3A};
 
 use crate::MetricsError;
@@ -358,69 +358,6 @@ fn box_distance_squared(p: DVec3, node: &Node) -> f64 {
     let (lo, hi) = (DVec3::from_array(node.lo), DVec3::from_array(node.hi));
     let d = (lo - p).max(p - hi).max(DVec3::ZERO);
     d.length_squared() * (1.0 - 1e-12)
-}
-
-/// The point of triangle `abc` nearest to `p`, with its barycentric coordinates: the
-/// Voronoi-region walk of Ericson, "Real-Time Collision Detection" (2005), §5.1.5 (vertex
-/// regions, then edge regions, then the face), in f64.
-fn closest_on_triangle(p: DVec3, [a, b, c]: &[DVec3; 3]) -> (DVec3, [f64; 3]) {
-    let (a, b, c) = (*a, *b, *c);
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, [1.0, 0.0, 0.0]);
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return (b, [0.0, 1.0, 0.0]);
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return (a + ab * v, [1.0 - v, v, 0.0]);
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return (c, [0.0, 0.0, 1.0]);
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return (a + ac * w, [1.0 - w, 0.0, w]);
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (b + (c - b) * w, [0.0, 1.0 - w, w]);
-    }
-    let sum = va + vb + vc;
-    if sum.is_nan() || sum <= 0.0 {
-        // A sliver whose area rounds away: the nearest of its edges' points.
-        return [(a, b, 0, 1), (b, c, 1, 2), (a, c, 0, 2)]
-            .into_iter()
-            .map(|(s, e, i, j)| {
-                let d = e - s;
-                let t = if d.length_squared() > 0.0 {
-                    ((p - s).dot(d) / d.length_squared()).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let mut barycentric = [0.0; 3];
-                barycentric[i] = 1.0 - t;
-                barycentric[j] = t;
-                (s + d * t, barycentric)
-            })
-            .min_by(|x, y| {
-                (p - x.0)
-                    .length_squared()
-                    .total_cmp(&(p - y.0).length_squared())
-            })
-            .expect("three edges");
-    }
-    let (v, w) = (vb / sum, vc / sum);
-    (a + ab * v + ac * w, [1.0 - v - w, v, w])
 }
 
 #[cfg(test)]
