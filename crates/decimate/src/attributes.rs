@@ -70,9 +70,44 @@ impl Layout {
 
     /// Sets wedge `w`'s channels from `v` (normals are renormalized).
     pub(crate) fn scatter(&self, a: &mut Attributes, w: usize, v: &[f32]) {
+        let old = a.normals.as_ref().map(|n| n[w]);
+        self.put(a, w, v);
+        if let (Some(n), Some(old)) = (&mut a.normals, old) {
+            n[w] = n[w].normalize_or(old);
+        }
+    }
+
+    /// Wedge `w`'s channels as they are stored, bit for bit (what [`Layout::put`] writes back).
+    pub(crate) fn stored(&self, a: &Attributes, w: usize, out: &mut [f32]) {
+        let mut i = 0;
+        if let Some(n) = &a.normals {
+            out[i..i + 3].copy_from_slice(&n[w].to_array());
+            i += 3;
+        }
+        for uv in &a.uvs {
+            out[i..i + 2].copy_from_slice(&uv[w].to_array());
+            i += 2;
+        }
+        if let Some(c) = &a.colors {
+            out[i..i + 4].copy_from_slice(&c[w].to_array());
+        }
+    }
+
+    /// [`Layout::scatter`], then `v` becomes what was stored (its normal renormalized), for
+    /// the record.
+    pub(crate) fn scatter_stored(&self, a: &mut Attributes, w: usize, v: &mut [f32]) {
+        self.scatter(a, w, v);
+        if let Some(n) = &a.normals {
+            v[..3].copy_from_slice(&n[w].to_array());
+        }
+    }
+
+    /// Sets wedge `w`'s channels to `v` as they are: a replay writes what the run stored
+    /// ([`crate::CollapseRecord`]), which renormalizing again could move by a rounding.
+    pub(crate) fn put(&self, a: &mut Attributes, w: usize, v: &[f32]) {
         let mut i = 0;
         if let Some(n) = &mut a.normals {
-            n[w] = Vec3::new(v[0], v[1], v[2]).normalize_or(n[w]);
+            n[w] = Vec3::new(v[0], v[1], v[2]);
             i += 3;
         }
         for uv in &mut a.uvs {

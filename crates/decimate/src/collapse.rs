@@ -189,11 +189,9 @@ impl State<'_> {
                 }
                 attr.layout.scatter(&mut attr.out, wk, &s.values_f32);
             }
-            // What was written (normals renormalized) is what a replay writes.
-            attr.layout.gather(&attr.out, wk, &mut s.values);
-            for (o, v) in s.values_f32.iter_mut().zip(&s.values) {
-                *o = *v as f32;
-            }
+            // What was stored (normals renormalized), bit for bit, is what a replay writes
+            // (`gather` would normalize the normal once more, in f64).
+            attr.layout.stored(&attr.out, wk, &mut s.values_f32);
             self.record.push_pair(wr as u32, wk as u32, &s.values_f32);
         }
         if self.twins.parent.is_empty() {

@@ -306,7 +306,8 @@ impl Replay {
                     self.wedge_parent[from as usize] = to;
                 }
                 let v = &record.values[p * record.channels..(p + 1) * record.channels];
-                layout.scatter(attrs, to as usize, v);
+                // What the run stored, as it stored it (`Layout::put`, no second rounding).
+                layout.put(attrs, to as usize, v);
             }
         }
     }

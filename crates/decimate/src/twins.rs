@@ -211,12 +211,13 @@ impl State<'_> {
             let (to, negate) = kept.map_or((wk, false), |k| (k.twin, k.negate));
             twins.parent[m.twin as usize] = to;
             mirrored(negate, buf);
-            attr.layout.scatter(&mut attr.out, to as usize, buf);
+            attr.layout.scatter_stored(&mut attr.out, to as usize, buf);
             self.record.push_pair(m.twin, to, buf);
         }
         for m in twins.mirrors_of(wk) {
             mirrored(m.negate, buf);
-            attr.layout.scatter(&mut attr.out, m.twin as usize, buf);
+            attr.layout
+                .scatter_stored(&mut attr.out, m.twin as usize, buf);
             self.record.push_pair(m.twin, m.twin, buf);
         }
     }
