@@ -191,6 +191,7 @@ fn descend<'m>(
     let mut s = Scratch::new(channels);
     collapse(&mut st, &mut s, options.engine, report);
     let mut pruning = None;
+    let (after_stages_began, mut waiting) = (st.live, Vec::new());
     for (i, &stage) in stages.iter().enumerate() {
         if st.reached() {
             break;
@@ -212,32 +213,61 @@ fn descend<'m>(
             }
             continue;
         }
-        let from = st.live;
-        if st.relax(stage, options) {
-            st.relaxed.push(Relaxation {
-                stage,
-                from_triangles: from,
-            });
-            if !run_stage(&mut st, &mut s, stage, options.engine, report) {
-                st.relaxed.pop();
-                continue;
-            }
-            // Later stages raise the level's error: pieces below it may go now, and bubbles.
-            if let Some(bound) = pruning.filter(|_| !st.reached()) {
-                st.prune(bound.max(st.prune_bound()));
-            }
-            if st.bubbling && stage != Stage::Bubbles && !st.reached() {
-                let before = st.live;
-                if st.remove_bubbles(st.prune_bound()) > 0
-                    && !st.relaxed.iter().any(|r| r.stage == Stage::Bubbles)
-                {
-                    st.relaxed.push(Relaxation {
-                        stage: Stage::Bubbles,
-                        from_triangles: before,
-                    });
-                }
-            }
+        if !climb(&mut st, &mut s, stage, options, pruning, report) {
+            waiting.push(stage);
         }
     }
+    // A stage with nothing to relax when its turn came (no seam vertex where seams cross
+    // yet, no hole) may have something once the later ones changed the mesh (bubbles gone,
+    // curves shortened): one more turn each, in the ladder's order.
+    let progress = st.live < after_stages_began;
+    for stage in waiting.into_iter().filter(|_| progress) {
+        if st.reached() {
+            break;
+        }
+        climb(&mut st, &mut s, stage, options, pruning, report);
+    }
     (st, s)
+}
+
+/// Relaxes ladder stage `stage` (not [`Stage::Prune`]) and runs its collapses, recording it
+/// in [`State::relaxed`] when it made any; then, as the level's error may have risen, prunes
+/// again (under `pruning`, the bound [`Stage::Prune`] used) and removes bubbles (once
+/// [`Stage::Bubbles`] is on). False when there was nothing to relax.
+fn climb(
+    st: &mut State,
+    s: &mut Scratch,
+    stage: Stage,
+    options: &SimplifyOptions,
+    pruning: Option<f64>,
+    report: &mut dyn FnMut(usize),
+) -> bool {
+    let from = st.live;
+    if !st.relax(stage, options) {
+        return false;
+    }
+    st.relaxed.push(Relaxation {
+        stage,
+        from_triangles: from,
+    });
+    if !run_stage(st, s, stage, options.engine, report) {
+        st.relaxed.pop();
+        return true;
+    }
+    // Later stages raise the level's error: pieces below it may go now, and bubbles.
+    if let Some(bound) = pruning.filter(|_| !st.reached()) {
+        st.prune(bound.max(st.prune_bound()));
+    }
+    if st.bubbling && stage != Stage::Bubbles && !st.reached() {
+        let before = st.live;
+        if st.remove_bubbles(st.prune_bound()) > 0
+            && !st.relaxed.iter().any(|r| r.stage == Stage::Bubbles)
+        {
+            st.relaxed.push(Relaxation {
+                stage: Stage::Bubbles,
+                from_triangles: before,
+            });
+        }
+    }
+    true
 }

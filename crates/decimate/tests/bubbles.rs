@@ -454,3 +454,80 @@ fn the_office_chair_reaches_its_lod_targets() {
         assert_eq!(out.record.replay(&m, r.triangles).unwrap(), out.mesh);
     }
 }
+
+/// [`capped`]`(0.01)` with normals: one wedge per position (facing up), except that each
+/// capped triangle and its three neighbours across its edges have their own wedges at the
+/// capped triangle's corners, tilted each its own way. Every corner of a capped triangle is
+/// then where four normal seams meet (a seam junction, which only permissive seams move) and
+/// on its cap's edges (non-manifold), so that no vertex could cross a seam before the caps
+/// went.
+fn capped_with_seams() -> (Mesh, usize) {
+    let (m, caps) = capped(0.01);
+    let grid_triangles = 2 * GRID * GRID;
+    let n = m.vertex_count() as u32;
+    let mut wedge_positions: Vec<u32> = (0..n).collect();
+    let mut normals: Vec<Vec3> = vec![Vec3::Z; n as usize];
+    let mut corners: Vec<[u32; 3]> = m.triangles().to_vec();
+    let mut own_wedges = |f: usize, at: &[u32], tilt: f32, corners: &mut Vec<[u32; 3]>| {
+        let t = m.triangles()[f];
+        for k in 0..3 {
+            if at.contains(&t[k]) {
+                corners[f][k] = wedge_positions.len() as u32;
+                wedge_positions.push(t[k]);
+                normals.push(Vec3::new(tilt, 0.5 * tilt, 1.0).normalize());
+            }
+        }
+    };
+    // The capped triangles, as `capped` picks them.
+    let capped: Vec<usize> = (3..GRID - 2)
+        .step_by(5)
+        .flat_map(|j| (3..GRID - 2).step_by(5).map(move |i| 2 * (j * GRID + i)))
+        .collect();
+    assert_eq!(capped.len(), caps);
+    for &capped in &capped {
+        let t = m.triangles()[capped];
+        own_wedges(capped, &t, 0.1, &mut corners);
+        for (k, tilt) in [(0, 0.2), (1, 0.3), (2, 0.4)] {
+            let edge = [t[k], t[(k + 1) % 3]];
+            let across = (0..grid_triangles)
+                .find(|&f| f != capped && edge.iter().all(|v| m.triangles()[f].contains(v)))
+                .unwrap();
+            own_wedges(across, &edge, tilt, &mut corners);
+        }
+    }
+    let mut parts = m.into_parts();
+    parts.wedge_positions = wedge_positions;
+    parts.corners = corners;
+    parts.attributes.normals = Some(normals);
+    (Mesh::from_parts(parts).unwrap(), caps)
+}
+
+#[test]
+fn a_stage_with_nothing_to_relax_at_its_turn_gets_another_once_bubbles_go() {
+    let (m, caps) = capped_with_seams();
+    for engine in ENGINES {
+        let ratio = 0.02;
+        // Under a bound of 0.05, as the caps' own tests: their width (0.01) is within it.
+        let o = options(engine, ratio, 0.05, Stage::AUTO.to_vec());
+        let out = run(&m, &o);
+        let r = &out.report;
+        assert_eq!(r.bubbles.sheets, caps, "{engine:?} {r:?}");
+        let at = |s: Stage| r.relaxed.iter().position(|x| x.stage == s);
+        // Permissive seams come first in the ladder, but with every seam vertex on a cap's
+        // edges there was nothing to relax then: they come after the caps went.
+        let (seams, bubbles) = (at(Stage::Seams), at(Stage::Bubbles));
+        assert!(
+            seams.is_some() && bubbles.is_some() && seams > bubbles,
+            "{engine:?} {r:?}"
+        );
+        assert!(
+            r.triangles <= r.relaxed[seams.unwrap()].from_triangles - 2,
+            "{engine:?} {r:?}"
+        );
+        assert_eq!(out.mesh.topology_report().nonmanifold_edges, 0);
+        replays_every_level(&m, &out);
+        let one = on_threads(1, || run(&m, &o));
+        let four = on_threads(4, || run(&m, &o));
+        assert_eq!(one.mesh, four.mesh, "{engine:?}");
+    }
+}
