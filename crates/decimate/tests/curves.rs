@@ -449,6 +449,12 @@ fn each_page_keeps_its_own_normals_along_the_spine() {
             r.relaxed.iter().any(|x| x.stage == Stage::Curves),
             "{engine:?} {r:?}"
         );
+        // The record gives back the run's normals bit for bit.
+        assert_eq!(
+            out.record.replay(&m, r.triangles).unwrap(),
+            out.mesh,
+            "{engine:?}"
+        );
         // No page's wedge went to another page: the three corners of every triangle carry
         // the normals of one page (each corner's normal is nearest to that page's normal at
         // the corner), and the triangle does not face away from them.
