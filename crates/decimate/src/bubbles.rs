@@ -122,16 +122,23 @@ impl State<'_> {
                 }
             }
         }
-        let mut own: Vec<u32> = Vec::new();
+        // Counted as output triangles: a triangle with a back-to-back twin stands for two
+        // (`State::weight`), so that a double-sided triangle's edge is no boundary. A closed
+        // sheet folded onto itself along an edge (a zero-thickness pillow whose front and back
+        // came to share it) holds an even number of its own triangles there, as on every
+        // other edge: not torn.
+        let mut own: Vec<(u32, usize)> = Vec::new();
         for run in &runs {
             own.clear();
-            own.extend(run.iter().map(|e| sheet[e.2 as usize]));
+            own.extend(run.iter().map(|e| (sheet[e.2 as usize], self.weight(e.2))));
             own.sort_unstable();
-            for same in own.chunk_by(|a, b| a == b) {
-                let s = same[0] as usize;
-                torn[s] |= same.len() > 2 || run.len() == 1;
-                open[s] |= same.len() == 1 && run.len() >= 3;
-                touches[s] |= run.len() >= 3;
+            let total: usize = own.iter().map(|o| o.1).sum();
+            for same in own.chunk_by(|a, b| a.0 == b.0) {
+                let s = same[0].0 as usize;
+                let mine: usize = same.iter().map(|o| o.1).sum();
+                torn[s] |= (mine > 2 && mine % 2 == 1) || total == 1;
+                open[s] |= mine == 1 && total >= 3;
+                touches[s] |= total >= 3;
             }
         }
         let bubble = |f: u32| {
@@ -288,6 +295,17 @@ impl State<'_> {
         width_sq
     }
 
+    /// The triangles (output triangles, twins included) of the clusters of bubbles whose width
+    /// is at most `bound_sq`, whatever the target: what a run needs above its target for all of
+    /// them to go.
+    pub(crate) fn bubble_triangles(&self, bound_sq: f64) -> usize {
+        self.bubble_clusters()
+            .iter()
+            .filter(|c| self.removal_width_sq(&c.faces, bound_sq) <= bound_sq)
+            .map(|c| c.triangles)
+            .sum()
+    }
+
     /// Removes the clusters of bubbles whose width is at most `bound_sq` (squared, in
     /// diagonals²), each as long as it leaves at least the target, in rounds until none goes
     /// (a removal can join sheets into new bubbles); records each cluster as one entry
@@ -320,18 +338,10 @@ impl State<'_> {
     /// Otherwise the plane stays, as a collapse's vertices keep the planes of the triangles it
     /// retires.
     fn forget_plane(&mut self, f: u32) {
-        if self.guidance == crate::GuidanceForm::Quadric && self.lambda > 0.0 {
+        if !self.as_set_up(f) {
             return;
         }
         let t = self.tris[f as usize];
-        let input = self.mesh.triangles()[f as usize];
-        let unmoved = |v: u32| {
-            let p = self.mesh.positions()[v as usize].as_dvec3();
-            (p - self.origin) / self.diagonal == self.pos[v as usize]
-        };
-        if !t.iter().all(|v| input.contains(v) && unmoved(*v)) {
-            return;
-        }
         let [a, b, c] = t.map(|x| self.pos[x as usize]);
         let n = cross(a, b, c);
         let len = n.length();
@@ -342,6 +352,38 @@ impl State<'_> {
         let plane = Quadric::from_plane(unit, -unit.dot(a), triangle_weight(0.5 * len));
         for v in t {
             self.quadric[v as usize].add(&plane.scaled(-1.0));
+        }
+    }
+
+    /// Whether live triangle `f` and its positions are as the set-up saw them, so that the
+    /// planes it put into its vertices' quadrics can be taken back out exactly: `f` is over its
+    /// input positions, none of which moved, and the importance does not scale the quadrics
+    /// ([`crate::GuidanceForm::Quadric`]).
+    fn as_set_up(&self, f: u32) -> bool {
+        if self.guidance == crate::GuidanceForm::Quadric && self.lambda > 0.0 {
+            return false;
+        }
+        let input = self.mesh.triangles()[f as usize];
+        self.tris[f as usize].iter().all(|&v| {
+            let p = self.mesh.positions()[v as usize].as_dvec3();
+            input.contains(&v) && (p - self.origin) / self.diagonal == self.pos[v as usize]
+        })
+    }
+
+    /// Takes the planes of non-manifold curves ([`State::curve_part`]) out of the quadric of
+    /// vertex `v` when no edge of three or more triangles is left at it: it is on no curve any
+    /// more, and they would hold it as a border holds its outline.
+    fn forget_curves_at(&mut self, v: u32) {
+        if self.curve_part.is_empty() || self.curve_part[v as usize] == Quadric::default() {
+            return;
+        }
+        let on_curve = self.faces(v).iter().any(|&f| {
+            let t = self.tris[f as usize];
+            t.iter().any(|&x| x != v && self.edge_faces(v, x).0 > 2)
+        });
+        if !on_curve {
+            let c = std::mem::take(&mut self.curve_part[v as usize]);
+            self.quadric[v as usize].add(&c.scaled(-1.0));
         }
     }
 
@@ -390,6 +432,7 @@ impl State<'_> {
                 self.dead[v as usize] = true;
                 continue;
             }
+            self.forget_curves_at(v);
             if self.kind[v as usize] == VertexKind::Locked {
                 continue;
             }

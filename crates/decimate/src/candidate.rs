@@ -230,7 +230,7 @@ impl State<'_> {
             }
         } else if let Some(attr) = &self.attr {
             if count > 2 {
-                // Along a non-manifold curve (`Stage::Curves`): every sheet's triangle on the
+                // Along a non-manifold curve: every sheet's triangle on the
                 // edge pairs the removed vertex's wedge in that sheet (a curve vertex has one
                 // per sheet) with the kept vertex's wedge there; a removed wedge must go to
                 // one kept wedge.

@@ -40,7 +40,7 @@ impl State<'_> {
         let (r, k) = (plan.remove, plan.keep);
         let closing =
             (self.free_borders || self.hole_bound_sq.is_some()) && self.closes_a_hole(r, k);
-        // A vertex moving along a non-manifold curve (only under `Stage::Curves`).
+        // A vertex moving along a non-manifold curve.
         let on_curve = self.kind[r as usize] == VertexKind::Curve;
         self.retire_edge_triangles(r, k, s);
         self.repoint_triangles(plan, s);
@@ -57,6 +57,10 @@ impl State<'_> {
         self.lists.clear(r);
         let q = self.quadric[r as usize];
         self.quadric[k as usize].add(&q);
+        if !self.curve_part.is_empty() {
+            let c = self.curve_part[r as usize];
+            self.curve_part[k as usize].add(&c);
+        }
         self.pos[k as usize] = plan.p;
         self.out_pos[k as usize] = match plan.at {
             At::Keep => self.out_pos[k as usize],
@@ -82,6 +86,7 @@ impl State<'_> {
             self.closed_holes += 1;
         }
         if on_curve {
+            self.curve_collapses += 1;
             // The sheets that met at the edge may have come apart or vanished (a fin's last
             // triangle): the vertices around are classified again, curve ends too.
             self.reclassify_around(k, true, true);
@@ -102,8 +107,8 @@ impl State<'_> {
     /// Under [`crate::Stage::Border`] a collapse can move the border onto an interior vertex,
     /// and under it or [`crate::Stage::Holes`] close a hole: the kept vertex and its neighbours
     /// of border or manifold kind (and, after closing a hole, of complex kind: where holes met)
-    /// are classified again. After a collapse along a non-manifold curve (`curve`,
-    /// [`crate::Stage::Curves`]), complex and curve vertices too; a vertex that comes out on a
+    /// are classified again. After a collapse along a non-manifold curve (`curve`), complex
+    /// and curve vertices too; a vertex that comes out on a
     /// border is then locked under [`crate::SimplifyOptions::lock_border`], as
     /// [`State::classify_all`] locks it, and counts for [`State::has_border`].
     fn reclassify_around(&mut self, k: u32, complex_too: bool, curve: bool) {

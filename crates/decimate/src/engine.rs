@@ -98,19 +98,19 @@ fn swap_while_progress(
     st.collapses != collapses
 }
 
-/// While [`Stage::Curves`] collapses and the run is short of its target: a collapse along a
-/// curve can leave the vertices around it manifold (their kinds are classified again), and
-/// the engine's next run costs their edges from the start.
-fn collapse_while_freed(
+/// While collapses along non-manifold curves happen and the run is short of its target: such
+/// a collapse can leave the vertices around it manifold (their kinds are classified again),
+/// and the engine's next run costs their edges from the start.
+pub(crate) fn collapse_while_freed(
     st: &mut State,
     s: &mut Scratch,
     engine: Engine,
     report: &mut dyn FnMut(usize),
 ) {
-    while !st.reached() {
-        let collapses = st.collapses;
+    while !st.reached() && st.curve_collapses > 0 {
+        let (collapses, along) = (st.collapses, st.curve_collapses);
         collapse(st, s, engine, report);
-        if st.collapses == collapses {
+        if st.collapses == collapses || st.curve_collapses == along {
             break;
         }
     }
@@ -127,7 +127,7 @@ fn remove_bubbles_while_progress(
     report: &mut dyn FnMut(usize),
 ) -> bool {
     let mut any = false;
-    while !st.reached() && st.remove_bubbles(st.prune_bound()) > 0 {
+    while !st.reached() && st.remove_bubbles(st.prune_bound().max(st.bubble_floor_sq)) > 0 {
         any = true;
         collapse(st, s, engine, report);
     }
@@ -164,11 +164,14 @@ fn run_stage(
         Stage::Turn => {
             raise_bound_while_progress(st, s, engine, report, turn_bound, |st| st.collapses)
         }
-        Stage::Curves => collapse_while_freed(st, s, engine, report),
         _ => {}
     }
     true
 }
+
+/// How many times [`descend`] starts again from the input so that bubbles holding more
+/// triangles than a run has left above its target can go ([`Stage::Bubbles`]).
+const MAX_BUBBLE_REWINDS: usize = 3;
 
 /// A run down to `target` under the strict rules, then each stage of `stages` in turn while
 /// the target is not reached. A stage applies from the triangle count where the rules before
@@ -190,6 +193,7 @@ fn descend<'m>(
     let channels = st.attr.as_ref().map_or(0, |a| a.channels);
     let mut s = Scratch::new(channels);
     collapse(&mut st, &mut s, options.engine, report);
+    collapse_while_freed(&mut st, &mut s, options.engine, report);
     let mut pruning = None;
     let (after_stages_began, mut waiting) = (st.live, Vec::new());
     for (i, &stage) in stages.iter().enumerate() {
@@ -212,6 +216,38 @@ fn descend<'m>(
                 collapse(&mut st, &mut s, options.engine, report);
             }
             continue;
+        }
+        if stage == Stage::Bubbles {
+            // As for pruning: when the bubbles within the level's error hold more triangles
+            // than the run has left above its target, the run starts again from the input
+            // down to the target plus theirs, and they go there under the bound they met
+            // here. There they may hold more (less of them collapsed): again from there, a
+            // few times at most. Kept when it ends with fewer triangles.
+            let bound = st.prune_bound();
+            let mut held = st.bubble_triangles(bound);
+            let mut rewinds = 0;
+            let mut better = None;
+            while held > 0 && target + held > st.live && rewinds < MAX_BUBBLE_REWINDS {
+                let (mut again, mut s2) =
+                    descend(mesh, options, &stages[..i], target + held, report);
+                again.target = target;
+                again.bubble_floor_sq = bound;
+                let more = again.bubble_triangles(bound);
+                climb(&mut again, &mut s2, stage, options, pruning, report);
+                rewinds += 1;
+                if again.live < st.live {
+                    better = Some((again, s2));
+                    break;
+                }
+                if more <= held {
+                    break;
+                }
+                held = more;
+            }
+            if let Some(found) = better {
+                (st, s) = found;
+                continue;
+            }
         }
         if !climb(&mut st, &mut s, stage, options, pruning, report) {
             waiting.push(stage);

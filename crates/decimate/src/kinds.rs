@@ -32,7 +32,7 @@ pub(crate) enum VertexKind {
     /// border (as a border vertex) onto another rim, complex or locked vertex, every wedge
     /// merging into a wedge of the kept vertex as a crossing vertex's do.
     Rim = 6,
-    /// Under [`crate::Stage::Curves`]: on a non-manifold curve, exactly two edges of three or
+    /// On a non-manifold curve: exactly two edges of three or
     /// more triangles, every other edge with two, each sheet's fan at it running from one of
     /// the two to the other (a half-disc on the curve), one wedge per sheet. Moves only along
     /// its curve (as a border vertex along its border) onto another curve, complex or locked
@@ -49,7 +49,7 @@ pub(crate) enum VertexKind {
 /// A rim vertex (under [`crate::Stage::Rims`] only) is a complex vertex that may move: whatever
 /// could land on it as a complex vertex still may, and it goes onto rim, complex or locked
 /// vertices only, so that the kept vertex stays a multi-wedge border vertex.
-/// A curve vertex (under [`crate::Stage::Curves`] only) is likewise a complex vertex that may
+/// A curve vertex is likewise a complex vertex that may
 /// move: whatever could land on it as a complex vertex still may, and it goes onto curve,
 /// complex or locked vertices only, so that the kept vertex stays on the curve (and, as
 /// anything that goes onto complex vertices, onto rim vertices, which no non-manifold edge

@@ -12,7 +12,10 @@
 //! * The link condition of Dey, Edelsbrunner, Guha and Nekhayev, *Topology Preserving Edge
 //!   Contraction*, 1999, so that a manifold stays a manifold with its genus.
 //! * Vertex kinds and collapse rules as a table, an idea taken from meshoptimizer's simplifier
-//!   (Arseny Kapoulkine): see `kinds.rs`.
+//!   (Arseny Kapoulkine): see `kinds.rs`. Non-manifold curves (edges of three or more
+//!   triangles, where fins, flaps and parts meet) are one more kind of curve: a vertex on one
+//!   moves along it as a border vertex moves along its border, the link condition holding on
+//!   every sheet at the edge, with constraint planes along it as along borders.
 //!
 //! Curvature enters as plain numbers: [`SimplifyOptions::guidance`] holds a [`Guidance`], an
 //! importance `w ≥ 0` per position and a weight λ; by default every collapse cost becomes
@@ -220,16 +223,6 @@ pub enum Stage {
     /// of them (the link condition refuses both otherwise). The boundary planes of the quadrics
     /// price both, so the cheap ones come first.
     Border,
-    /// Vertices on a non-manifold curve (exactly two edges of three or more triangles, every
-    /// sheet's fan at it running from one of those edges to the other, one wedge per sheet,
-    /// each sheet's wedge merging with the kept vertex's wedge in that sheet) may move
-    /// along the curve onto the next vertex of the curve (or a complex or locked one), as a
-    /// border vertex moves along its border: the link condition holds on every sheet meeting
-    /// at the edge, every moved face passes the flip and quality checks, and constraint
-    /// planes through the curve's edges (as on borders) keep the curve where it is. Fins and
-    /// overlapping flaps hanging on an edge of a surface shrink along it and vanish; the
-    /// vertices a collapse leaves manifold are freed. Curve ends and junctions stay.
-    Curves,
 }
 
 impl Stage {
@@ -238,8 +231,7 @@ impl Stage {
     /// (textures bend but stay on their charts), then pruning and closing holes (pieces and
     /// holes below the level's error are invisible at that level), then other placements
     /// where the optimal one turns a face over, then rims (seams ending on a border give way
-    /// there too), then non-manifold curves (their vertices move along them,
-    /// [`Stage::Curves`]). None of those loosens a geometric check. Then, for collapses
+    /// there too). None of those loosens a geometric check. Then, for collapses
     /// within the level's error, the normal-turn limit widens to 90° ([`Stage::Turn`]): a
     /// face may turn further, but still none turns over, from where it is or from its input
     /// face, the limit meshoptimizer keeps (without it the coarsest levels of textured models
@@ -252,13 +244,12 @@ impl Stage {
     /// after pruning, it removes two tetrahedra of the helmet, which then ends one triangle
     /// above its 309 at 2 %. BENCHMARKS.md "Reaching LOD targets" measures each.
     /// [`Stage::ALL`] adds [`Stage::Border`], which changes outlines.
-    pub const AUTO: [Stage; 9] = [
+    pub const AUTO: [Stage; 8] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
         Stage::Place,
         Stage::Rims,
-        Stage::Curves,
         Stage::Turn,
         Stage::Swap,
         Stage::Bubbles,
@@ -266,8 +257,8 @@ impl Stage {
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
     /// (holes and outlines change last).
-    pub const ALL: [Stage; 10] = {
-        let mut all = [Stage::Border; 10];
+    pub const ALL: [Stage; 9] = {
+        let mut all = [Stage::Border; 9];
         let mut i = 0;
         while i < Stage::AUTO.len() {
             all[i] = Stage::AUTO[i];
@@ -276,9 +267,8 @@ impl Stage {
         all
     };
 
-    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"bubbles"`,
-    /// `"holes"`,
-    /// `"place"`, `"rims"`, `"curves"`, `"turn"`, `"swap"`, `"border"`.
+    /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
+    /// `"place"`, `"rims"`, `"turn"`, `"swap"`, `"bubbles"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
@@ -287,7 +277,6 @@ impl Stage {
             Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
-            Stage::Curves => "curves",
             Stage::Turn => "turn",
             Stage::Swap => "swap",
             Stage::Border => "border",

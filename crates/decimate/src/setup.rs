@@ -19,27 +19,39 @@ use crate::{GuidanceForm, SimplifyOptions};
 impl State<'_> {
     /// Every vertex's quadric (in parallel, see [`State::vertex_quadric`]), scaled by
     /// `1 + λ·w` under [`GuidanceForm::Quadric`].
+    /// The planes of non-manifold curves are also kept apart ([`State::curve_part`], only when
+    /// there are any), so that they can leave a vertex that is on no curve any more.
     pub(crate) fn init_quadrics(&mut self, boundary_weight: f64) {
         let scale_by_importance = self.guidance == GuidanceForm::Quadric && self.lambda > 0.0;
-        self.quadric = (0..self.pos.len() as u32)
+        let (quadric, curve): (Vec<Quadric>, Vec<Option<Quadric>>) = (0..self.pos.len() as u32)
             .into_par_iter()
             .map(|v| {
-                let q = self.vertex_quadric(v, boundary_weight);
+                let (q, c) = self.vertex_quadric(v, boundary_weight);
                 if scale_by_importance {
-                    q.scaled(1.0 + self.lambda * self.importance[v as usize] as f64)
+                    let s = 1.0 + self.lambda * self.importance[v as usize] as f64;
+                    (q.scaled(s), c.map(|c| c.scaled(s)))
                 } else {
-                    q
+                    (q, c)
                 }
             })
-            .collect();
+            .unzip();
+        self.quadric = quadric;
+        self.curve_part = if curve.iter().any(Option::is_some) {
+            curve.into_iter().map(Option::unwrap_or_default).collect()
+        } else {
+            Vec::new()
+        };
     }
 
     /// Vertex `v`'s initial quadric: the planes of its triangles (weighted by
-    /// [`triangle_weight`]) and the perpendicular planes of its boundary edges. The sum runs over
+    /// [`triangle_weight`]) and the perpendicular planes of its boundary edges and of its
+    /// edges of three or more triangles (one per triangle on such an edge). The sum runs over
     /// the triangles in order and, within one, over its plane then its edges, whatever the thread
     /// count.
-    fn vertex_quadric(&self, v: u32, boundary_weight: f64) -> Quadric {
+    /// With it, the planes of its edges of three or more triangles alone, when it has any.
+    fn vertex_quadric(&self, v: u32, boundary_weight: f64) -> (Quadric, Option<Quadric>) {
         let mut sum = Quadric::default();
+        let mut curve: Option<Quadric> = None;
         for &f in self.faces(v) {
             let t = self.tris[f as usize];
             let [a, b, c] = t.map(|x| self.pos[x as usize]);
@@ -62,9 +74,13 @@ impl State<'_> {
             if boundary_weight <= 0.0 || interior {
                 continue;
             }
+            // A boundary edge's plane keeps the border on its outline; an edge of three or
+            // more triangles gets one per triangle on it, which keeps a non-manifold curve on
+            // its line as its vertices move along it.
             for k in 0..3 {
                 let (u, w) = (t[k], t[(k + 1) % 3]);
-                if (u != v && w != v) || self.edge_faces(u, w).0 != 1 {
+                let count = self.edge_faces(u, w).0;
+                if (u != v && w != v) || count == 2 {
                     continue;
                 }
                 let (pu, pw) = (self.pos[u as usize], self.pos[w as usize]);
@@ -73,63 +89,18 @@ impl State<'_> {
                 if m == DVec3::ZERO {
                     continue;
                 }
-                sum.add(&Quadric::from_plane(
+                let plane = Quadric::from_plane(
                     m,
                     -m.dot(pu),
                     boundary_weight * boundary_edge_weight(edge.length()),
-                ));
+                );
+                sum.add(&plane);
+                if count > 2 {
+                    curve.get_or_insert_with(Quadric::default).add(&plane);
+                }
             }
         }
-        sum
-    }
-
-    /// Under [`crate::Stage::Curves`]: every live vertex on an edge of three or more triangles
-    /// gets, for each such edge and each triangle on it, the plane through the edge
-    /// perpendicular to the triangle, weighted as a boundary edge's plane
-    /// ([`State::vertex_quadric`]), so that moving the curve off its line costs as moving a
-    /// border off its outline does. In parallel, each vertex's planes summed in the order of
-    /// its triangle edges.
-    pub(crate) fn add_curve_planes(&mut self, boundary_weight: f64) {
-        if boundary_weight <= 0.0 {
-            return;
-        }
-        let added: Vec<Option<Quadric>> = (0..self.pos.len() as u32)
-            .into_par_iter()
-            .map_init(Vec::new, |around, v| {
-                let mut sum = None;
-                if self.dead[v as usize] {
-                    return sum;
-                }
-                self.fan_edges(v, around);
-                for run in around.chunk_by(|a, b| a.0 == b.0) {
-                    if run.len() <= 2 {
-                        continue;
-                    }
-                    let (pv, px) = (self.pos[v as usize], self.pos[run[0].0 as usize]);
-                    let edge = px - pv;
-                    for &(_, f, _) in run {
-                        let [a, b, c] = self.tris[f as usize].map(|x| self.pos[x as usize]);
-                        let unit = cross(a, b, c).normalize_or_zero();
-                        let m = edge.cross(unit).normalize_or_zero();
-                        if m == DVec3::ZERO {
-                            continue;
-                        }
-                        sum.get_or_insert_with(Quadric::default)
-                            .add(&Quadric::from_plane(
-                                m,
-                                -m.dot(pv),
-                                boundary_weight * boundary_edge_weight(edge.length()),
-                            ));
-                    }
-                }
-                sum
-            })
-            .collect();
-        for (q, a) in self.quadric.iter_mut().zip(&added) {
-            if let Some(a) = a {
-                q.add(a);
-            }
-        }
+        (sum, curve)
     }
 
     pub(crate) fn classify_all(&mut self, o: &SimplifyOptions) {
@@ -223,8 +194,7 @@ impl State<'_> {
             .filter(|&x| root(parent, x) == x)
             .count();
         if misoriented || curve_count > 0 || fans != 1 {
-            let curve = self.curves
-                && curve_count == 2
+            let curve = curve_count == 2
                 && border_edges == 0
                 && !misoriented
                 && Self::fans_span_curve(around, parent, curve_edges[0], curve_edges[1], fans)

@@ -101,6 +101,9 @@ pub(crate) struct State<'m> {
     pub(crate) pruned: crate::Pruned,
     /// Whether bubbles may be removed ([`crate::Stage::Bubbles`]).
     pub(crate) bubbling: bool,
+    /// The least bound bubbles go under (squared), on a run started again so that they can
+    /// go: the bound they met on the run before ([`crate::Stage::Bubbles`]).
+    pub(crate) bubble_floor_sq: f64,
     /// The bubbles removed so far.
     pub(crate) bubbles: crate::Bubbles,
     /// Under [`crate::Stage::Turn`]: the largest error (squared, in diagonals²) of a collapse
@@ -115,10 +118,14 @@ pub(crate) struct State<'m> {
     pub(crate) swapping: bool,
     /// The edges swapped so far.
     pub(crate) swaps: usize,
-    /// Whether vertices on non-manifold curves may move along them ([`crate::Stage::Curves`]).
-    pub(crate) curves: bool,
     /// [`crate::SimplifyOptions::lock_border`].
     pub(crate) lock_border: bool,
+    /// Collapses along non-manifold curves so far.
+    pub(crate) curve_collapses: usize,
+    /// Per vertex, the part of its quadric that the planes of non-manifold curves make (its own
+    /// and those of the vertices merged into it); empty when the input has no such edge.
+    /// When a vertex is on no curve any more (the bubbles on it went), it leaves the quadric.
+    pub(crate) curve_part: Vec<Quadric>,
 }
 
 /// A disconnected component of the live mesh (see [`State::pieces`]).
@@ -215,14 +222,16 @@ impl<'m> State<'m> {
             relaxed: Vec::new(),
             pruned: crate::Pruned::default(),
             bubbling: false,
+            bubble_floor_sq: 0.0,
             bubbles: crate::Bubbles::default(),
             hole_bound_sq: None,
             turn_bound_sq: None,
             closed_holes: 0,
             swapping: false,
             swaps: 0,
-            curves: false,
             lock_border: o.lock_border,
+            curve_collapses: 0,
+            curve_part: Vec::new(),
             pos,
             turned,
             live_twins: twins.twins.len(),
@@ -339,24 +348,6 @@ impl<'m> State<'m> {
         }
     }
 
-    /// From now on vertices on non-manifold curves may move along them ([`crate::Stage::Curves`]):
-    /// every vertex is classified again, and every vertex on an edge of three or more
-    /// triangles gets the constraint planes of those edges ([`State::add_curve_planes`]).
-    /// False, and nothing changed, when no vertex is a curve vertex.
-    fn go_curves(&mut self, o: &SimplifyOptions) -> bool {
-        let before = (self.kind.clone(), self.has_border);
-        self.curves = true;
-        self.classify_all(o);
-        if self.kind.contains(&VertexKind::Curve) {
-            self.add_curve_planes(o.boundary_weight as f64);
-            true
-        } else {
-            self.curves = false;
-            (self.kind, self.has_border) = before;
-            false
-        }
-    }
-
     /// Every surviving input triangle in input order, with its input winding: its index, its
     /// positions and its wedges (its positions again without attributes). A twin follows its
     /// primary ([`crate::twins`]).
@@ -437,7 +428,6 @@ impl<'m> State<'m> {
             }
             Stage::Rims => !self.rims && self.attr.is_some() && self.go_rims(o),
             Stage::Swap => !std::mem::replace(&mut self.swapping, true),
-            Stage::Curves => !self.curves && self.go_curves(o),
             Stage::Bubbles => !std::mem::replace(&mut self.bubbling, true),
             Stage::Prune => false,
         }

@@ -85,8 +85,7 @@ pub(crate) fn quality_of([a, b, c]: [DVec3; 3], cross_length: f64) -> f64 {
     }
 }
 
-/// The most triangles an edge of a non-manifold curve may hold for a vertex to move along it
-/// ([`crate::Stage::Curves`]).
+/// The most triangles an edge of a non-manifold curve may hold for a vertex to move along it.
 const MAX_SHEETS: usize = 8;
 
 /// Up to this many neighbour entries of the kept vertex, the link condition looks them up in a
@@ -331,7 +330,7 @@ impl State<'_> {
             return Err(Refusal::Error);
         }
         // The last triangles of a component stay; more than two triangles on the edge make it
-        // non-manifold: only a curve vertex moves along such an edge (`Stage::Curves`).
+        // non-manifold: only a curve vertex moves along such an edge.
         let along_curve = shared > 2;
         if along_curve && (self.kind[r as usize] != VertexKind::Curve || shared > MAX_SHEETS) {
             return Err(Refusal::Invalid(Blocker::NonManifold));

@@ -282,13 +282,16 @@ fn a_large_flat_closed_pillow_stays_and_a_thin_one_goes() {
         let strict = run(&tall, &options(engine, 0.02, 0.05, Vec::new()));
         assert_eq!(alone.report.bubbles.sheets, 0, "{:?}", alone.report);
         assert_eq!(alone.mesh, strict.mesh, "{engine:?}");
-        // The same pillow 0.01 high goes (one sheet: its front and back meet along its rim),
-        // what the strict rules left of it (its inner vertices are manifold). The stage alone:
-        // in the default ladder, the curves stage before it shrinks this one away as well.
+        // The same pillow 0.01 high goes. Its foot is a non-manifold curve, along which the
+        // strict rules shrink it first, folding its front and back onto an edge they share:
+        // what is left of it comes to the stage as a few sheets (front, back, the
+        // double-sided triangle between them), of more triangles than the run has left above
+        // its target, so that the run starts again from higher up for them to go.
         let low = pillow(0.01, 4);
         let out = run(&low, &options(engine, 0.02, 0.05, vec![Stage::Bubbles]));
         let r = &out.report;
-        assert_eq!(r.bubbles.sheets, 1, "{engine:?} {r:?}");
+        assert!(r.bubbles.sheets >= 1, "{engine:?} {r:?}");
+        assert_eq!(r.triangles, r.target_triangles, "{engine:?} {r:?}");
         assert!(r.bubbles.triangles > 0, "{engine:?} {r:?}");
         assert_eq!(out.mesh.topology_report().nonmanifold_edges, 0);
         assert!(out.mesh.positions().iter().all(|p| p.z.abs() < 1e-6));

@@ -76,8 +76,6 @@ pub enum StageArg {
     Rims,
     /// Interior edges are swapped, within the level's error, to let refused collapses through.
     Swap,
-    /// Vertices on a non-manifold curve may move along it (fins and flaps shrink away).
-    Curves,
     /// Collapses within the level's error may turn faces by up to 90° (not only 60°).
     Turn,
     /// Border vertices may leave their border; holes of three edges may close.
@@ -94,7 +92,6 @@ impl From<StageArg> for curvlod_decimate::Stage {
             StageArg::Place => curvlod_decimate::Stage::Place,
             StageArg::Rims => curvlod_decimate::Stage::Rims,
             StageArg::Swap => curvlod_decimate::Stage::Swap,
-            StageArg::Curves => curvlod_decimate::Stage::Curves,
             StageArg::Turn => curvlod_decimate::Stage::Turn,
             StageArg::Border => curvlod_decimate::Stage::Border,
         }

@@ -64,8 +64,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
     pub seams: super::SeamsArg,
     /// The escalation ladder, stages separated by commas, tried in order when the run stops
-    /// short of its target (default: none, or `seams,prune,holes,place,rims,curves,turn,swap,bubbles` under
-    /// `--seams auto`; `seams,prune,holes,place,rims,curves,turn,swap,bubbles,border` is every stage).
+    /// short of its target (default: none, or `seams,prune,holes,place,rims,turn,swap,bubbles` under
+    /// `--seams auto`; `seams,prune,holes,place,rims,turn,swap,bubbles,border` is every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,
     /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
