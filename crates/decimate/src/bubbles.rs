@@ -338,10 +338,18 @@ impl State<'_> {
     /// Otherwise the plane stays, as a collapse's vertices keep the planes of the triangles it
     /// retires.
     fn forget_plane(&mut self, f: u32) {
-        if !self.as_set_up(f) {
+        if self.guidance == crate::GuidanceForm::Quadric && self.lambda > 0.0 {
             return;
         }
         let t = self.tris[f as usize];
+        let input = self.mesh.triangles()[f as usize];
+        let unmoved = |v: u32| {
+            let p = self.mesh.positions()[v as usize].as_dvec3();
+            (p - self.origin) / self.diagonal == self.pos[v as usize]
+        };
+        if !t.iter().all(|v| input.contains(v) && unmoved(*v)) {
+            return;
+        }
         let [a, b, c] = t.map(|x| self.pos[x as usize]);
         let n = cross(a, b, c);
         let len = n.length();
@@ -353,21 +361,6 @@ impl State<'_> {
         for v in t {
             self.quadric[v as usize].add(&plane.scaled(-1.0));
         }
-    }
-
-    /// Whether live triangle `f` and its positions are as the set-up saw them, so that the
-    /// planes it put into its vertices' quadrics can be taken back out exactly: `f` is over its
-    /// input positions, none of which moved, and the importance does not scale the quadrics
-    /// ([`crate::GuidanceForm::Quadric`]).
-    fn as_set_up(&self, f: u32) -> bool {
-        if self.guidance == crate::GuidanceForm::Quadric && self.lambda > 0.0 {
-            return false;
-        }
-        let input = self.mesh.triangles()[f as usize];
-        self.tris[f as usize].iter().all(|&v| {
-            let p = self.mesh.positions()[v as usize].as_dvec3();
-            input.contains(&v) && (p - self.origin) / self.diagonal == self.pos[v as usize]
-        })
     }
 
     /// Takes the planes of non-manifold curves ([`State::curve_part`]) out of the quadric of

@@ -101,7 +101,7 @@ fn swap_while_progress(
 /// While collapses along non-manifold curves happen and the run is short of its target: such
 /// a collapse can leave the vertices around it manifold (their kinds are classified again),
 /// and the engine's next run costs their edges from the start.
-pub(crate) fn collapse_while_freed(
+fn collapse_while_freed(
     st: &mut State,
     s: &mut Scratch,
     engine: Engine,
@@ -218,33 +218,8 @@ fn descend<'m>(
             continue;
         }
         if stage == Stage::Bubbles {
-            // As for pruning: when the bubbles within the level's error hold more triangles
-            // than the run has left above its target, the run starts again from the input
-            // down to the target plus theirs, and they go there under the bound they met
-            // here. There they may hold more (less of them collapsed): again from there, a
-            // few times at most. Kept when it ends with fewer triangles.
-            let bound = st.prune_bound();
-            let mut held = st.bubble_triangles(bound);
-            let mut rewinds = 0;
-            let mut better = None;
-            while held > 0 && target + held > st.live && rewinds < MAX_BUBBLE_REWINDS {
-                let (mut again, mut s2) =
-                    descend(mesh, options, &stages[..i], target + held, report);
-                again.target = target;
-                again.bubble_floor_sq = bound;
-                let more = again.bubble_triangles(bound);
-                climb(&mut again, &mut s2, stage, options, pruning, report);
-                rewinds += 1;
-                if again.live < st.live {
-                    better = Some((again, s2));
-                    break;
-                }
-                if more <= held {
-                    break;
-                }
-                held = more;
-            }
-            if let Some(found) = better {
+            let rewound = rewind_for_bubbles(&st, mesh, options, &stages[..=i], pruning, report);
+            if let Some(found) = rewound {
                 (st, s) = found;
                 continue;
             }
@@ -264,6 +239,44 @@ fn descend<'m>(
         climb(&mut st, &mut s, stage, options, pruning, report);
     }
     (st, s)
+}
+
+/// [`Stage::Bubbles`], the last of `stages`, on a run started again, as pruning does: when
+/// the bubbles within the level's error on `st` hold more triangles than it has left above
+/// its target, the run starts again from the input down to the target plus theirs (the
+/// stages before included), and they go there under the bound they met on `st`. There they
+/// may hold more (less of them collapsed): again from there, [`MAX_BUBBLE_REWINDS`] times at
+/// most. The run started again, when it ends with fewer triangles than `st` has.
+fn rewind_for_bubbles<'m>(
+    st: &State,
+    mesh: &'m Mesh,
+    options: &SimplifyOptions,
+    stages: &[Stage],
+    pruning: Option<f64>,
+    report: &mut dyn FnMut(usize),
+) -> Option<(State<'m>, Scratch)> {
+    let (before, stage) = stages.split_at(stages.len() - 1);
+    let target = st.target;
+    let bound = st.prune_bound();
+    let mut held = st.bubble_triangles(bound);
+    for _ in 0..MAX_BUBBLE_REWINDS {
+        if held == 0 || target + held <= st.live {
+            return None;
+        }
+        let (mut again, mut s) = descend(mesh, options, before, target + held, report);
+        again.target = target;
+        again.bubble_floor_sq = bound;
+        let more = again.bubble_triangles(bound);
+        climb(&mut again, &mut s, stage[0], options, pruning, report);
+        if again.live < st.live {
+            return Some((again, s));
+        }
+        if more <= held {
+            return None;
+        }
+        held = more;
+    }
+    None
 }
 
 /// Relaxes ladder stage `stage` (not [`Stage::Prune`]) and runs its collapses, recording it

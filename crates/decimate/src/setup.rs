@@ -20,19 +20,34 @@ impl State<'_> {
     /// Every vertex's quadric (in parallel, see [`State::vertex_quadric`]), scaled by
     /// `1 + λ·w` under [`GuidanceForm::Quadric`].
     /// The planes of non-manifold curves are also kept apart ([`State::curve_part`], only when
-    /// there are any), so that they can leave a vertex that is on no curve any more.
+    /// there are any), so that they can leave a vertex that is on no curve any more. A vertex
+    /// on an edge of three or more triangles is a curve or complex one: without either kind,
+    /// no curve part is made at all.
     pub(crate) fn init_quadrics(&mut self, boundary_weight: f64) {
-        let scale_by_importance = self.guidance == GuidanceForm::Quadric && self.lambda > 0.0;
+        let scale = |v: u32| {
+            if self.guidance == GuidanceForm::Quadric && self.lambda > 0.0 {
+                1.0 + self.lambda * self.importance[v as usize] as f64
+            } else {
+                1.0
+            }
+        };
+        let may_curve = self
+            .kind
+            .iter()
+            .any(|k| matches!(k, VertexKind::Complex | VertexKind::Curve));
+        if !may_curve {
+            self.quadric = (0..self.pos.len() as u32)
+                .into_par_iter()
+                .map(|v| self.vertex_quadric(v, boundary_weight).0.scaled(scale(v)))
+                .collect();
+            self.curve_part = Vec::new();
+            return;
+        }
         let (quadric, curve): (Vec<Quadric>, Vec<Option<Quadric>>) = (0..self.pos.len() as u32)
             .into_par_iter()
             .map(|v| {
                 let (q, c) = self.vertex_quadric(v, boundary_weight);
-                if scale_by_importance {
-                    let s = 1.0 + self.lambda * self.importance[v as usize] as f64;
-                    (q.scaled(s), c.map(|c| c.scaled(s)))
-                } else {
-                    (q, c)
-                }
+                (q.scaled(scale(v)), c.map(|c| c.scaled(scale(v))))
             })
             .unzip();
         self.quadric = quadric;
