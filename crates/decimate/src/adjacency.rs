@@ -85,6 +85,13 @@ impl FaceLists {
         self.count[v as usize] = self.refs.len() as u32 - start;
     }
 
+    /// Adds a position (the next index) whose list is `faces`.
+    pub(crate) fn push_vertex(&mut self, faces: impl Iterator<Item = u32>) {
+        self.start.push(0);
+        self.count.push(0);
+        self.replace(self.start.len() as u32 - 1, faces);
+    }
+
     /// Empties `v`'s list.
     pub(crate) fn clear(&mut self, v: u32) {
         self.count[v as usize] = 0;

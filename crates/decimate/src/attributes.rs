@@ -120,22 +120,68 @@ impl Layout {
     }
 }
 
+/// The positions and wedges made during a run, past the input's: a cut handle
+/// ([`crate::Stage::Handles`]) splits a position in two, and with attributes each of its
+/// wedges on the side that moves.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Grown {
+    /// Per new position: the input position it was split from (for its scalars).
+    pub(crate) vertex_source: Vec<u32>,
+    /// Per new wedge: its position.
+    pub(crate) wedge_position: Vec<u32>,
+}
+
+impl Grown {
+    /// The input position that position `v` is, or was split from.
+    pub(crate) fn input_position(&self, mesh: &Mesh, v: u32) -> u32 {
+        let n = mesh.vertex_count();
+        if (v as usize) < n {
+            v
+        } else {
+            self.vertex_source[v as usize - n]
+        }
+    }
+
+    /// The position of wedge `w`.
+    pub(crate) fn wedge_position_of(&self, mesh: &Mesh, w: u32) -> u32 {
+        let n = mesh.wedge_count();
+        if (w as usize) < n {
+            mesh.wedge_positions()[w as usize]
+        } else {
+            self.wedge_position[w as usize - n]
+        }
+    }
+
+    /// The input position a new position `new` split from `from` goes back to (`from`'s own,
+    /// when `from` is new too); `new` must be the next position.
+    pub(crate) fn source_of(&self, new: u32, from: u32) -> u32 {
+        let n = new as usize - self.vertex_source.len();
+        if (from as usize) < n {
+            from
+        } else {
+            self.vertex_source[from as usize - n]
+        }
+    }
+}
+
 /// Builds the output mesh from the input and the surviving triangles: `faces` yields, for each
 /// kept input triangle, its index, its positions and its wedges (wedge indices are only read
 /// when `attributes` is given). Positions and wedges are renumbered in order of first use, so
-/// the output has nothing unreferenced; materials and per-position scalars follow.
+/// the output has nothing unreferenced; materials and per-position scalars follow. Positions
+/// and wedges past the input's are the ones splits made (`grown`).
 pub(crate) fn assemble(
     mesh: &Mesh,
     positions: &[Vec3],
     attributes: Option<&Attributes>,
+    grown: &Grown,
     faces: impl Iterator<Item = (usize, [u32; 3], [u32; 3])>,
 ) -> Result<Mesh, MeshError> {
     const NONE: u32 = u32::MAX;
-    let mut pos_map = vec![NONE; mesh.vertex_count()];
+    let mut pos_map = vec![NONE; positions.len()];
     let mut wedge_map = vec![
         NONE;
         if attributes.is_some() {
-            mesh.wedge_count()
+            mesh.wedge_count() + grown.wedge_position.len()
         } else {
             0
         }
@@ -169,14 +215,17 @@ pub(crate) fn assemble(
     }
     let wedge_positions = kept_wedges
         .iter()
-        .map(|&w| pos_map[mesh.wedge_positions()[w as usize] as usize])
+        .map(|&w| pos_map[grown.wedge_position_of(mesh, w) as usize])
         .collect();
     let scalars = mesh
         .scalars()
         .iter()
         .map(|s| VertexScalar {
             name: s.name.clone(),
-            values: kept_pos.iter().map(|&v| s.values[v as usize]).collect(),
+            values: kept_pos
+                .iter()
+                .map(|&v| s.values[grown.input_position(mesh, v) as usize])
+                .collect(),
         })
         .collect();
     Mesh::from_parts(MeshParts {

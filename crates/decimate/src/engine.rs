@@ -134,10 +134,31 @@ fn remove_bubbles_while_progress(
     any
 }
 
+/// Under [`Stage::Handles`], while the run is short of its target: handles within the
+/// level's error are cut, thinnest first, one in the first round and twice as many in each
+/// round after ([`State::cut_handles`]), then the engine collapses what the cuts freed (the
+/// collapses raise the level's error, so the next round may find more). Whether any handle
+/// was cut.
+fn cut_handles_while_progress(
+    st: &mut State,
+    s: &mut Scratch,
+    engine: Engine,
+    report: &mut dyn FnMut(usize),
+) -> bool {
+    let handles = st.handles;
+    let mut limit = 1;
+    while !st.reached() && st.cut_handles(st.prune_bound(), limit, s) > 0 {
+        collapse(st, s, engine, report);
+        limit *= 2;
+    }
+    st.handles != handles
+}
+
 /// The collapses of ladder stage `stage`, just relaxed (not [`Stage::Prune`], which
 /// [`descend`] runs itself). False when the level did not need the stage: no swap could be made
-/// ([`Stage::Swap`]), no hole was small enough to close ([`Stage::Holes`]), or no bubble thin
-/// enough to remove ([`Stage::Bubbles`]).
+/// ([`Stage::Swap`]), no hole was small enough to close ([`Stage::Holes`]), no bubble thin
+/// enough to remove ([`Stage::Bubbles`]), or no handle thin enough to cut
+/// ([`Stage::Handles`]).
 fn run_stage(
     st: &mut State,
     s: &mut Scratch,
@@ -148,6 +169,9 @@ fn run_stage(
     // Nothing was collapsible before the stage: without a swap it changed nothing.
     if stage == Stage::Swap {
         return swap_while_progress(st, s, engine, report);
+    }
+    if stage == Stage::Handles {
+        return cut_handles_while_progress(st, s, engine, report);
     }
     // Likewise: without a bubble to remove, the stage changed nothing.
     if stage == Stage::Bubbles {

@@ -52,6 +52,7 @@ mod collapse;
 mod engine;
 mod greedy;
 mod guidance;
+mod handles;
 mod kinds;
 mod orient;
 mod passes;
@@ -218,6 +219,19 @@ pub enum Stage {
     /// costlier collapse keeps the limit: at the coarsest levels the optimal position of an
     /// expensive collapse can sit far off the surface, and the limit is what stops it.
     Turn,
+    /// Handles thinner than the level's error are cut ([`SimplifyReport::handles`] counts
+    /// them): an edge `(a, b)` whose ends share exactly one neighbour `c` off its two
+    /// triangles (the 3-cycle `a b c` goes around a handle, and the link condition refuses the
+    /// edge) collapses all the same, which pinches the surface at `(v, c)`, and `v` and `c`
+    /// split in two along the pinch. The mesh stays manifold, the genus drops by one (or a
+    /// component splits off), and two triangles go as in any collapse. Only when half of
+    /// `(a, b)` is within the level's error as under [`Stage::Prune`] (at most
+    /// [`SimplifyOptions::max_error`], or without a bound at most the largest collapse error
+    /// of the run), the collapse passes every other check, and `a`, `b`, `c` each have one
+    /// closed fan and one wedge; thinnest first. Without it, a surface of genus `g` stops
+    /// where every edge left goes around a handle: a CAD part of genus 9 in ../shared at 94
+    /// triangles of its 74 at 2 %. It changes the topology, so it comes last.
+    Handles,
     /// Border vertices may leave their border: along an interior edge onto an interior vertex
     /// (which then carries the border), and a hole of three edges may close by collapsing one
     /// of them (the link condition refuses both otherwise). The boundary planes of the quadrics
@@ -244,7 +258,7 @@ impl Stage {
     /// after pruning, it removes two tetrahedra of the helmet, which then ends one triangle
     /// above its 309 at 2 %. BENCHMARKS.md "Reaching LOD targets" measures each.
     /// [`Stage::ALL`] adds [`Stage::Border`], which changes outlines.
-    pub const AUTO: [Stage; 8] = [
+    pub const AUTO: [Stage; 9] = [
         Stage::Seams,
         Stage::Prune,
         Stage::Holes,
@@ -253,12 +267,13 @@ impl Stage {
         Stage::Turn,
         Stage::Swap,
         Stage::Bubbles,
+        Stage::Handles,
     ];
 
     /// Every stage, in the order that changes the least first: [`Stage::AUTO`], then borders
     /// (holes and outlines change last).
-    pub const ALL: [Stage; 9] = {
-        let mut all = [Stage::Border; 9];
+    pub const ALL: [Stage; 10] = {
+        let mut all = [Stage::Border; 10];
         let mut i = 0;
         while i < Stage::AUTO.len() {
             all[i] = Stage::AUTO[i];
@@ -268,12 +283,13 @@ impl Stage {
     };
 
     /// A short snake-case name, as `--json` prints it: `"seams"`, `"prune"`, `"holes"`,
-    /// `"place"`, `"rims"`, `"turn"`, `"swap"`, `"bubbles"`, `"border"`.
+    /// `"place"`, `"rims"`, `"turn"`, `"swap"`, `"bubbles"`, `"handles"`, `"border"`.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Seams => "seams",
             Stage::Prune => "prune",
             Stage::Bubbles => "bubbles",
+            Stage::Handles => "handles",
             Stage::Holes => "holes",
             Stage::Place => "place",
             Stage::Rims => "rims",
@@ -751,6 +767,9 @@ pub struct SimplifyReport {
     pub topology_floor: Option<curvlod_mesh::TriangleFloor>,
     /// Interior edges swapped to let collapses through ([`Stage::Swap`]).
     pub swaps: usize,
+    /// Handles cut ([`Stage::Handles`]): each lowered the genus by one or split off a
+    /// component.
+    pub handles: usize,
 }
 
 /// The output of [`simplify`].

@@ -14,10 +14,15 @@
 //! A removal of bubbles ([`crate::Stage::Bubbles`]) is an entry of its own among the collapses
 //! ([`Collapse::bubble`]): it merges nothing, and the input triangles it removes are listed
 //! apart; a replay that reaches the entry drops them from then on.
+//!
+//! A cut handle ([`crate::Stage::Handles`]) splits positions in two: an entry of its own
+//! ([`Collapse::split`]) makes a new position (and, with attributes, a new wedge) where an
+//! old one is, and the corners that move to it are listed with the edge swaps' re-pointed
+//! corners, before that entry.
 
 use curvlod_mesh::{Attributes, Mesh, MeshError, Vec3};
 
-use crate::attributes::{assemble, Layout};
+use crate::attributes::{assemble, Grown, Layout};
 
 /// One edge collapse, one position of a pruned component ([`crate::Stage::Prune`]), or one
 /// removal of bubbles ([`crate::Stage::Bubbles`]).
@@ -45,6 +50,13 @@ pub struct Collapse {
     /// the count once they are gone and `error` their width; the record lists the input
     /// triangles it removes ([`CollapseRecord::removed_faces`]).
     pub bubble: bool,
+    /// Whether this entry splits a position rather than collapsing an edge: a cut handle
+    /// ([`crate::Stage::Handles`]). `kept` is a new position (the next index after the input's
+    /// and the earlier splits'), made where `removed` is (`position`); `removed` stays. The
+    /// corners that move to the new position are re-pointed just before the entry, and the
+    /// entry shares `triangles_after` and `error` with the collapse before it (the cut is the
+    /// collapse and its splits, so that a replay takes all or none).
+    pub split: bool,
     /// End of this collapse's wedge pairs in the record's pair list.
     pairs_end: u32,
 }
@@ -105,6 +117,7 @@ impl CollapseRecord {
             error,
             pruned: false,
             bubble: false,
+            split: false,
             pairs_end: self.pairs.len() as u32,
         });
     }
@@ -140,6 +153,28 @@ impl CollapseRecord {
         self.push(at, at, position, triangles_after, error);
         if let Some(c) = self.collapses.last_mut() {
             c.bubble = true;
+        }
+    }
+
+    /// Appends a split of position `from` into itself and the new position `to` at
+    /// `position` (see [`Collapse::split`]); `wedges` are `(old wedge, new wedge, its
+    /// attributes)` with attributes. The corners that move were pushed with
+    /// [`Self::push_swap`].
+    pub(crate) fn push_split(
+        &mut self,
+        from: u32,
+        to: u32,
+        position: Vec3,
+        wedge: Option<(u32, u32, &[f32])>,
+        triangles_after: usize,
+        error: f32,
+    ) {
+        if let Some((old, new, values)) = wedge {
+            self.push_pair(old, new, values);
+        }
+        self.push(from, to, position, triangles_after, error);
+        if let Some(c) = self.collapses.last_mut() {
+            c.split = true;
         }
     }
 
@@ -240,6 +275,8 @@ struct Replay {
     next_swap: usize,
     /// Per input triangle: whether a removal of bubbles took it.
     gone: Vec<bool>,
+    /// The positions and wedges splits made.
+    grown: Grown,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -268,10 +305,41 @@ impl Replay {
             corners: mesh.corners().to_vec(),
             next_swap: 0,
             gone: vec![false; mesh.triangle_count()],
+            grown: Grown::default(),
+        }
+    }
+
+    /// Makes the new position (and wedge) of split entry `c` (see [`Collapse::split`]).
+    fn grow(&mut self, record: &CollapseRecord, c: &Collapse, pairs: std::ops::Range<usize>) {
+        let source = self.grown.source_of(self.parent.len() as u32, c.removed);
+        debug_assert_eq!(c.kept as usize, self.parent.len());
+        self.parent.push(c.kept);
+        self.positions.push(c.position);
+        self.grown.vertex_source.push(source);
+        if let Some((attrs, layout)) = &mut self.attributes {
+            for p in pairs {
+                let [old, new] = record.pairs[p];
+                debug_assert_eq!(new as usize, self.wedge_parent.len());
+                self.wedge_parent.push(new);
+                attrs.push_copy(old as usize);
+                self.grown.wedge_position.push(c.kept);
+                let v = &record.values[p * record.channels..(p + 1) * record.channels];
+                layout.put(attrs, new as usize, v);
+            }
         }
     }
 
     fn apply(&mut self, record: &CollapseRecord, i: usize) {
+        let c = &record.collapses[i];
+        let start = if i == 0 {
+            0
+        } else {
+            record.collapses[i - 1].pairs_end as usize
+        };
+        // The new position first: the corners re-pointed before the entry go to it.
+        if c.split {
+            self.grow(record, c, start..c.pairs_end as usize);
+        }
         while let Some(w) = record
             .swaps
             .get(self.next_swap)
@@ -285,20 +353,17 @@ impl Replay {
             self.corners[f][s] = w.wedge;
             self.next_swap += 1;
         }
-        let c = &record.collapses[i];
         if c.bubble {
             for f in record.removed_faces(i) {
                 self.gone[f] = true;
             }
             return;
         }
+        if c.split {
+            return;
+        }
         self.parent[c.removed as usize] = c.kept;
         self.positions[c.kept as usize] = c.position;
-        let start = if i == 0 {
-            0
-        } else {
-            record.collapses[i - 1].pairs_end as usize
-        };
         if let Some((attrs, layout)) = &mut self.attributes {
             for p in start..c.pairs_end as usize {
                 let [from, to] = record.pairs[p];
@@ -337,6 +402,7 @@ impl Replay {
             mesh,
             &self.positions,
             self.attributes.as_ref().map(|(a, _)| a),
+            &self.grown,
             faces.into_iter(),
         )
     }

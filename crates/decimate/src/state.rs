@@ -11,7 +11,7 @@ use curvlod_mesh::{Attributes, Mesh, Vec3};
 use glam::DVec3;
 
 use crate::adjacency::{slot, FaceLists, DEAD};
-use crate::attributes::{assemble, Layout};
+use crate::attributes::{assemble, Grown, Layout};
 use crate::kinds::VertexKind;
 use crate::quadric::Quadric;
 use crate::record::CollapseRecord;
@@ -126,6 +126,15 @@ pub(crate) struct State<'m> {
     /// and those of the vertices merged into it); empty when the input has no such edge.
     /// When a vertex is on no curve any more (the bubbles on it went), it leaves the quadric.
     pub(crate) curve_part: Vec<Quadric>,
+    /// Whether handles may be cut ([`crate::Stage::Handles`]).
+    pub(crate) cutting: bool,
+    /// The handles cut so far.
+    pub(crate) handles: usize,
+    /// While a cut's collapse is checked: the shared neighbours of its ends that the link
+    /// condition lets through ([`crate::handles`]); [`DEAD`] otherwise.
+    pub(crate) pinch_apexes: [u32; crate::handles::MAX_PINCHES],
+    /// The positions and wedges cuts made, past the input's.
+    pub(crate) grown: Grown,
 }
 
 /// A disconnected component of the live mesh (see [`State::pieces`]).
@@ -232,6 +241,10 @@ impl<'m> State<'m> {
             lock_border: o.lock_border,
             curve_collapses: 0,
             curve_part: Vec::new(),
+            cutting: false,
+            handles: 0,
+            pinch_apexes: [DEAD; crate::handles::MAX_PINCHES],
+            grown: Grown::default(),
             pos,
             turned,
             live_twins: twins.twins.len(),
@@ -429,6 +442,10 @@ impl<'m> State<'m> {
             Stage::Rims => !self.rims && self.attr.is_some() && self.go_rims(o),
             Stage::Swap => !std::mem::replace(&mut self.swapping, true),
             Stage::Bubbles => !std::mem::replace(&mut self.bubbling, true),
+            // A cut copies wedges, which twins' wedge lists do not follow.
+            Stage::Handles => {
+                self.twins.parent.is_empty() && !std::mem::replace(&mut self.cutting, true)
+            }
             Stage::Prune => false,
         }
     }
@@ -572,6 +589,7 @@ impl<'m> State<'m> {
             self.mesh,
             &self.out_pos,
             self.attr.as_ref().map(|a| &a.out),
+            &self.grown,
             faces.into_iter(),
         )?;
         let topology_floor = (stop != StopReason::TargetReached).then(|| mesh.triangle_floor());
@@ -591,6 +609,7 @@ impl<'m> State<'m> {
                 bubbles: self.bubbles,
                 closed_holes: self.closed_holes,
                 swaps: self.swaps,
+                handles: self.handles,
                 blocked,
                 reoriented: self.turned.iter().filter(|&&t| t).count(),
                 double_sided: self.twins.double_sided,

@@ -379,8 +379,11 @@ impl State<'_> {
             }
             let sr = slot(&t, r);
             let (x, y) = (t[(sr + 1) % 3], t[(sr + 2) % 3]);
-            let pinches =
-                |z: u32, s: &Scratch| shared_neighbour(z, s) && !self.closes_hole(r, k, z);
+            let pinches = |z: u32, s: &Scratch| {
+                shared_neighbour(z, s)
+                    && !self.pinch_apexes.contains(&z)
+                    && !self.closes_hole(r, k, z)
+            };
             if pinches(x, s) || pinches(y, s) {
                 return Err(Refusal::Invalid(Blocker::LinkCondition));
             }

@@ -236,6 +236,8 @@ pub struct RunSummary {
     pub closed_holes: usize,
     /// `SimplifyReport::swaps`: interior edges swapped to let collapses through.
     pub swaps: usize,
+    /// `SimplifyReport::handles`: handles cut.
+    pub handles: usize,
     /// `SimplifyReport::topology_floor`: when the run stopped short, the fewest triangles its
     /// output's topology allows.
     pub topology_floor: Option<FloorSummary>,
@@ -373,6 +375,7 @@ impl RunSummary {
             bubbles: BubblesSummary::of(report),
             closed_holes: report.closed_holes,
             swaps: report.swaps,
+            handles: report.handles,
             topology_floor: FloorSummary::of(report),
         }
     }

@@ -77,6 +77,20 @@ impl Attributes {
         Ok(())
     }
 
+    /// Appends a copy of wedge `w`'s attributes (a new wedge, the last); returns its index.
+    pub fn push_copy(&mut self, w: usize) -> usize {
+        if let Some(n) = &mut self.normals {
+            n.push(n[w]);
+        }
+        for uv in &mut self.uvs {
+            uv.push(uv[w]);
+        }
+        if let Some(c) = &mut self.colors {
+            c.push(c[w]);
+        }
+        self.len().unwrap_or(0) - 1
+    }
+
     /// The attributes of the wedges listed in `keep`, in that order.
     pub fn select(&self, keep: &[u32]) -> Attributes {
         fn pick<T: Copy>(v: &[T], keep: &[u32]) -> Vec<T> {

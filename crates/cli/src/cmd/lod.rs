@@ -75,8 +75,8 @@ pub struct LodFlags {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Auto)]
     pub seams: super::SeamsArg,
     /// The escalation ladder for the levels the rules so far cannot reach, stages separated
-    /// by commas, tried in order (default: `seams,prune,holes,place,rims,turn,swap,bubbles` under
-    /// `--seams auto`, none otherwise; `seams,prune,holes,place,rims,turn,swap,bubbles,border` is
+    /// by commas, tried in order (default: `seams,prune,holes,place,rims,turn,swap,bubbles,handles` under
+    /// `--seams auto`, none otherwise; `seams,prune,holes,place,rims,turn,swap,bubbles,handles,border` is
     /// every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,

@@ -78,6 +78,8 @@ pub enum StageArg {
     Swap,
     /// Collapses within the level's error may turn faces by up to 90° (not only 60°).
     Turn,
+    /// Handles thinner than the level's error are cut (the genus drops).
+    Handles,
     /// Border vertices may leave their border; holes of three edges may close.
     Border,
 }
@@ -93,6 +95,7 @@ impl From<StageArg> for curvlod_decimate::Stage {
             StageArg::Rims => curvlod_decimate::Stage::Rims,
             StageArg::Swap => curvlod_decimate::Stage::Swap,
             StageArg::Turn => curvlod_decimate::Stage::Turn,
+            StageArg::Handles => curvlod_decimate::Stage::Handles,
             StageArg::Border => curvlod_decimate::Stage::Border,
         }
     }

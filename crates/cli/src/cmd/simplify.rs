@@ -64,8 +64,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = super::SeamsArg::Strict)]
     pub seams: super::SeamsArg,
     /// The escalation ladder, stages separated by commas, tried in order when the run stops
-    /// short of its target (default: none, or `seams,prune,holes,place,rims,turn,swap,bubbles` under
-    /// `--seams auto`; `seams,prune,holes,place,rims,turn,swap,bubbles,border` is every stage).
+    /// short of its target (default: none, or `seams,prune,holes,place,rims,turn,swap,bubbles,handles` under
+    /// `--seams auto`; `seams,prune,holes,place,rims,turn,swap,bubbles,handles,border` is every stage).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub ladder: Vec<super::StageArg>,
     /// With a .glb output: quantize the geometry (KHR_mesh_quantization at gltfpack's
@@ -118,6 +118,8 @@ struct Report {
     topology_floor: Option<curvlod_lod::FloorSummary>,
     /// Interior edges swapped to let collapses through (`swap` stage).
     swaps: usize,
+    /// Handles cut (`handles` stage).
+    handles: usize,
     curvature_weight: f32,
     curvature_seconds: f64,
     simplify_seconds: f64,
@@ -262,6 +264,7 @@ fn report(
         closed_holes: r.closed_holes,
         topology_floor: curvlod_lod::FloorSummary::of(r),
         swaps: r.swaps,
+        handles: r.handles,
         curvature_weight: args.curvature.lambda(),
         curvature_seconds,
         simplify_seconds,
