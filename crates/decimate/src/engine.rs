@@ -137,33 +137,37 @@ fn remove_bubbles_while_progress(
 /// Under [`Stage::Handles`], while the run is short of its target: handles within the
 /// level's error are cut, thinnest first, one in the first round and twice as many in each
 /// round after ([`State::cut_handles`]), then the engine collapses what the cuts freed (the
-/// collapses raise the level's error, so the next round may find more). Whether any handle
-/// was cut.
+/// collapses raise the level's error, so the next round may find more). With `pruning`, a
+/// cut may cut off a small piece, which is pruned. Whether any handle was cut or piece cut
+/// off.
 fn cut_handles_while_progress(
     st: &mut State,
     s: &mut Scratch,
     engine: Engine,
+    pruning: bool,
     report: &mut dyn FnMut(usize),
 ) -> bool {
-    let handles = st.handles;
+    let handles = (st.handles, st.pruned.components);
     let mut limit = 1;
-    while !st.reached() && st.cut_handles(st.prune_bound(), limit, s) > 0 {
+    while !st.reached() && st.cut_handles(st.prune_bound(), limit, pruning, s) > 0 {
         collapse(st, s, engine, report);
         limit *= 2;
     }
-    st.handles != handles
+    (st.handles, st.pruned.components) != handles
 }
 
 /// The collapses of ladder stage `stage`, just relaxed (not [`Stage::Prune`], which
 /// [`descend`] runs itself). False when the level did not need the stage: no swap could be made
 /// ([`Stage::Swap`]), no hole was small enough to close ([`Stage::Holes`]), no bubble thin
 /// enough to remove ([`Stage::Bubbles`]), or no handle thin enough to cut
-/// ([`Stage::Handles`]).
+/// ([`Stage::Handles`]). `pruning`: whether [`Stage::Prune`] came before (a cut may then cut
+/// off a piece within the level's error, which goes).
 fn run_stage(
     st: &mut State,
     s: &mut Scratch,
     stage: Stage,
     engine: Engine,
+    pruning: bool,
     report: &mut dyn FnMut(usize),
 ) -> bool {
     // Nothing was collapsible before the stage: without a swap it changed nothing.
@@ -171,7 +175,7 @@ fn run_stage(
         return swap_while_progress(st, s, engine, report);
     }
     if stage == Stage::Handles {
-        return cut_handles_while_progress(st, s, engine, report);
+        return cut_handles_while_progress(st, s, engine, pruning, report);
     }
     // Likewise: without a bubble to remove, the stage changed nothing.
     if stage == Stage::Bubbles {
@@ -323,7 +327,7 @@ fn climb(
         stage,
         from_triangles: from,
     });
-    if !run_stage(st, s, stage, options.engine, report) {
+    if !run_stage(st, s, stage, options.engine, pruning.is_some(), report) {
         st.relaxed.pop();
         return true;
     }

@@ -147,15 +147,22 @@ impl State<'_> {
         out
     }
 
-    /// Cuts up to `limit` handles within `bound_sq`, thinnest first (see the module doc).
-    /// Returns how many cuts were made.
-    pub(crate) fn cut_handles(&mut self, bound_sq: f64, limit: usize, s: &mut Scratch) -> usize {
+    /// Cuts up to `limit` handles within `bound_sq`, thinnest first (see the module doc); with
+    /// `pruning` (pieces within the bound may go, [`crate::Stage::Prune`]) a cut may also cut
+    /// off a piece within the bound, which then goes. Returns how many cuts were made.
+    pub(crate) fn cut_handles(
+        &mut self,
+        bound_sq: f64,
+        limit: usize,
+        pruning: bool,
+        s: &mut Scratch,
+    ) -> usize {
         let mut cut = 0;
         for h in self.handles_within(bound_sq) {
             if cut == limit || self.reached() || self.one_short_without_border() {
                 break;
             }
-            if self.cut_handle(h, bound_sq, s) {
+            if self.cut_handle(h, bound_sq, pruning, s) {
                 cut += 1;
             }
         }
@@ -163,8 +170,9 @@ impl State<'_> {
     }
 
     /// Cuts handle `h` if it still is one (an earlier cut may have changed it) and its
-    /// collapse passes the checks, its error within `bound_sq` too.
-    fn cut_handle(&mut self, h: Handle, bound_sq: f64, s: &mut Scratch) -> bool {
+    /// collapse passes the checks, its error within `bound_sq` too; a cut that cuts off a
+    /// piece only with `pruning`, the piece then pruned.
+    fn cut_handle(&mut self, h: Handle, bound_sq: f64, pruning: bool, s: &mut Scratch) -> bool {
         let pinched = &h.c[..h.pinches];
         if ![h.a, h.b].iter().chain(pinched).all(|&v| self.cuttable(v)) {
             return false;
@@ -191,6 +199,12 @@ impl State<'_> {
         let Some(sides) = self.pinch_sides(plan.remove, plan.keep, pinched) else {
             return false;
         };
+        let Some(split) = self.splits_off(plan.remove, plan.keep, &sides, bound_sq) else {
+            return false;
+        };
+        if split && !pruning {
+            return false;
+        }
         self.pinch_apexes = h.c;
         let passed = self.check_placed(&mut plan, s);
         self.pinch_apexes = [DEAD; MAX_PINCHES];
@@ -212,7 +226,16 @@ impl State<'_> {
         for x in touched {
             self.kind[x as usize] = self.classify(x, &mut around, &mut parent, &mut classes).0;
         }
-        self.handles += h.pinches;
+        // The collapse leaves χ as it was (two triangles, three edges and one vertex go, the
+        // edges to the pinched vertices merging and splitting again), and every copy adds a
+        // vertex: χ rises by the copies made, and χ = 2·pieces − 2·genus, so the genus drops
+        // by half that, less the piece split off.
+        let copies = sides.kept.len() + sides.pinched.len();
+        debug_assert_eq!(copies % 2, 0);
+        self.handles += copies / 2 - usize::from(split);
+        if split {
+            self.prune(bound_sq);
+        }
         true
     }
 
@@ -258,6 +281,96 @@ impl State<'_> {
             kept: fans_k[1..].to_vec(),
             pinched: moving,
         })
+    }
+
+    /// What the cut `sides` of collapse `r → k` does to the surface's pieces: `Some(false)`
+    /// when it stays one piece (every fan that moves to a copy is still reached from the fan
+    /// that stays, through shared vertices: a breadth-first walk over the triangles as the cut
+    /// leaves them), `Some(true)` when it splits off a piece within `bound_sq` (half its
+    /// bounding-box diagonal, squared, as [`crate::Stage::Prune`] measures a piece, which then
+    /// prunes it) with fewer triangles than the rest and than the run has left above its
+    /// target, `None` otherwise. A cycle that separates its surface
+    /// (a thin neck) is not a handle: cutting it makes two closed pieces, each with its own
+    /// floor of four triangles, unless one of them is small enough to go.
+    fn splits_off(&self, r: u32, k: u32, sides: &Sides, bound_sq: f64) -> Option<bool> {
+        // The triangles that move to a copy, with the vertex they leave and the copy's name
+        // (`DEAD - i`, no vertex's index).
+        let mut copies: Vec<(u32, u32, u32)> = Vec::new();
+        for (i, fan) in sides.kept.iter().enumerate() {
+            copies.extend(fan.iter().map(|&f| (f, k, DEAD - i as u32 - 1)));
+        }
+        let base = sides.kept.len() as u32 + 1;
+        for (i, (c, fan)) in sides.pinched.iter().enumerate() {
+            copies.extend(fan.iter().map(|&f| (f, *c, DEAD - base - i as u32)));
+        }
+        copies.sort_unstable();
+        let name = |f: u32, x: u32| {
+            let x = if x == r { k } else { x };
+            let i = copies.partition_point(|e| (e.0, e.1) < (f, x));
+            match copies.get(i) {
+                Some(&(g, y, copy)) if g == f && y == x => copy,
+                _ => x,
+            }
+        };
+        let gone = |f: u32| {
+            let t = self.tris[f as usize];
+            t[0] == DEAD || (t.contains(&r) && t.contains(&k))
+        };
+        let mut seen = vec![false; self.tris.len()];
+        // Marks and returns the triangles reached from `first`.
+        let walk = |first: u32, seen: &mut Vec<bool>| {
+            let mut reached = vec![first];
+            seen[first as usize] = true;
+            let mut next = 0;
+            while let Some(&f) = reached.get(next) {
+                next += 1;
+                for x in self.tris[f as usize] {
+                    let named = name(f, x);
+                    let x = if x == r { k } else { x };
+                    let at_r: &[u32] = if x == k { self.faces(r) } else { &[] };
+                    for &g in self.faces(x).iter().chain(at_r) {
+                        if !seen[g as usize] && !gone(g) && name(g, x) == named {
+                            seen[g as usize] = true;
+                            reached.push(g);
+                        }
+                    }
+                }
+            }
+            reached
+        };
+        let first = *self.faces(k).iter().find(|&&f| {
+            !gone(f) && name(f, k) == k && !sides.pinched.iter().any(|p| p.1.contains(&f))
+        })?;
+        let rest = walk(first, &mut seen).len();
+        let fans = sides.kept.iter().chain(sides.pinched.iter().map(|p| &p.1));
+        let cut_off: Vec<u32> = fans
+            .filter(|fan| !seen[fan[0] as usize])
+            .map(|fan| fan[0])
+            .collect();
+        if cut_off.is_empty() {
+            return Some(false);
+        }
+        // The piece cut off (one: the cut pinches at one edge, so it splits one piece in two
+        // at most).
+        let piece = walk(cut_off[0], &mut seen);
+        if cut_off.iter().any(|&f| !seen[f as usize])
+            || piece.len() >= rest
+            || self.live < self.target + 2 + piece.len()
+        {
+            return None;
+        }
+        let (mut lo, mut hi) = (
+            glam::DVec3::splat(f64::INFINITY),
+            glam::DVec3::splat(f64::NEG_INFINITY),
+        );
+        for &f in &piece {
+            for x in self.tris[f as usize] {
+                let p = self.pos[if x == r { k } else { x } as usize];
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        (0.25 * lo.distance_squared(hi) <= bound_sq).then_some(true)
     }
 
     /// Moves triangles `moving` of `v` to a new copy of `v` (with its quadric, kind,

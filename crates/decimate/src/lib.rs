@@ -223,8 +223,10 @@ pub enum Stage {
     /// them): an edge `(a, b)` whose ends share exactly one neighbour `c` off its two
     /// triangles (the 3-cycle `a b c` goes around a handle, and the link condition refuses the
     /// edge) collapses all the same, which pinches the surface at `(v, c)`, and `v` and `c`
-    /// split in two along the pinch. The mesh stays manifold, the genus drops by one (or a
-    /// component splits off), and two triangles go as in any collapse. Only when half of
+    /// split in two along the pinch. The mesh stays manifold, the genus drops by one, and two
+    /// triangles go as in any collapse. A cycle that separates its surface (a thin neck) is
+    /// cut only after [`Stage::Prune`] and when the piece it cuts off is smaller than the rest
+    /// and within the level's error, the piece then pruned. Only when half of
     /// `(a, b)` is within the level's error as under [`Stage::Prune`] (at most
     /// [`SimplifyOptions::max_error`], or without a bound at most the largest collapse error
     /// of the run), the collapse passes every other check, and `a`, `b`, `c` each have one
@@ -767,8 +769,8 @@ pub struct SimplifyReport {
     pub topology_floor: Option<curvlod_mesh::TriangleFloor>,
     /// Interior edges swapped to let collapses through ([`Stage::Swap`]).
     pub swaps: usize,
-    /// Handles cut ([`Stage::Handles`]): each lowered the genus by one or split off a
-    /// component.
+    /// Handles cut ([`Stage::Handles`]): the genus the output lost (pieces cut off and
+    /// pruned are counted in [`SimplifyReport::pruned`]).
     pub handles: usize,
 }
 

@@ -165,9 +165,12 @@ fn replays_every_level(m: &Mesh, out: &Simplified) {
 }
 
 #[test]
-fn the_default_ladder_removes_bubbles_last() {
-    // Last, so that every level the stages before reach stays theirs.
-    assert_eq!(Stage::AUTO.last(), Some(&Stage::Bubbles));
+fn the_default_ladder_removes_bubbles_last_but_for_cutting_handles() {
+    // After every stage that keeps the topology, so that every level they reach stays theirs;
+    // only the cutting of handles, which changes the genus, comes later.
+    let n = Stage::AUTO.len();
+    assert_eq!(Stage::AUTO[n - 2], Stage::Bubbles);
+    assert_eq!(Stage::AUTO[n - 1], Stage::Handles);
     assert!(Stage::ALL.contains(&Stage::Bubbles));
     assert_eq!(Stage::Bubbles.name(), "bubbles");
 }
