@@ -31,8 +31,8 @@
 //! 2002, for why a near-greedy order loses little). Both are loops over the same pieces, one
 //! module each: the shared state and its set-up (`state`, `setup`), the per-position triangle
 //! lists (`adjacency`), costing a candidate (`candidate`), the validity checks (`validity`),
-//! performing a collapse (`collapse`), removing bubbles (`bubbles`) and the record
-//! (`record`); `greedy` and `passes` hold
+//! performing a collapse (`collapse`), removing bubbles (`bubbles`), cutting handles
+//! (`handles`) and the record (`record`); `greedy` and `passes` hold
 //! only their own order and bookkeeping. Before either runs, triangles over the same three
 //! positions (back-to-back sheets, duplicates) are set aside to follow their first copy
 //! (`twins`), and inconsistently wound components are wound consistently for the run
@@ -258,7 +258,10 @@ impl Stage {
     /// chair of ../shared stops at 428 of its 138 at 2 % without it). It loosens no check,
     /// but it comes last so that every level the stages before it reach stays theirs: right
     /// after pruning, it removes two tetrahedra of the helmet, which then ends one triangle
-    /// above its 309 at 2 %. BENCHMARKS.md "Reaching LOD targets" measures each.
+    /// above its 309 at 2 %. After it, and only there, handles thinner than the level's error
+    /// are cut ([`Stage::Handles`]): the one stage that changes the genus, where a closed
+    /// surface has nothing left but edges around handles. BENCHMARKS.md "Reaching LOD
+    /// targets" measures each.
     /// [`Stage::ALL`] adds [`Stage::Border`], which changes outlines.
     pub const AUTO: [Stage; 9] = [
         Stage::Seams,

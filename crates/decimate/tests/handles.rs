@@ -161,6 +161,26 @@ fn a_cut_copies_wedges_and_replays_their_attributes() {
     }
 }
 
+/// Levels the ladder reaches without the stage are the same, bit for bit, with it.
+#[test]
+fn levels_reached_without_cuts_do_not_change() {
+    for m in [thin_torus(), shapes::torus(1.0, 0.4, 24, 12)] {
+        for engine in ENGINES {
+            for target in [20, 40, 120] {
+                let o = options(engine, Target::Triangles(target));
+                let old = run(&m, &without_handles(&o));
+                if old.report.triangles > target {
+                    continue;
+                }
+                let out = run(&m, &o);
+                assert_eq!(out.mesh, old.mesh, "{engine:?} {target}");
+                assert_eq!(out.record, old.record);
+                assert_eq!(out.report, old.report);
+            }
+        }
+    }
+}
+
 /// The same outputs on one and on four threads.
 #[test]
 fn cuts_do_not_depend_on_the_thread_count() {
@@ -189,4 +209,41 @@ fn a_genus_nine_part_reaches_two_percent() {
     let new = run(&m, &o);
     assert_eq!(new.report.triangles, new.report.target_triangles);
     cut_cleanly(&m, &new);
+}
+
+/// Pins of ../shared (genus 10, 3 408 triangles) at 0.5 %: some 3-cycles left around its
+/// bars separate the surface; a cut there cuts off a piece within the level's error, which is
+/// pruned at once, and the run reaches 18 triangles (each collapse removes two, so the count
+/// next above the 17 asked), where the stages before stop at 98.
+#[test]
+fn a_cut_may_cut_off_a_small_piece_which_goes() {
+    let Some(m) = shared_mesh("trimesh/models/pins.glb") else {
+        return;
+    };
+    let o = options(Engine::Greedy, Target::Ratio(0.005));
+    let old = run(&m, &without_handles(&o));
+    let new = run(&m, &o);
+    assert_eq!(old.report.triangles, 98);
+    assert!(
+        new.report.triangles <= new.report.target_triangles + 1,
+        "{:?}",
+        new.report
+    );
+    assert!(new.report.handles > 0);
+    assert!(
+        new.report.pruned.components > old.report.pruned.components,
+        "{:?} {:?}",
+        old.report.pruned,
+        new.report.pruned
+    );
+    let b = new.mesh.topology_report();
+    assert!(b.watertight, "{b:?}");
+    assert_eq!(
+        b.nonmanifold_edges + b.nonmanifold_vertices + b.misoriented_edges,
+        0
+    );
+    assert_eq!(
+        new.record.replay(&m, new.report.triangles).unwrap(),
+        new.mesh
+    );
 }

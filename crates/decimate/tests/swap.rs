@@ -72,16 +72,24 @@ fn holed_plate(nx: usize, ny: usize, holes: &[(usize, usize)], k: usize) -> Mesh
     Mesh::from_triangles(positions, triangles).unwrap()
 }
 
+/// The default ladder up to the swap stage: the stages after it (the cutting of handles
+/// changes the genus, which every test here asserts the swaps keep) stay out.
+fn up_to_swaps() -> Vec<Stage> {
+    let end = Stage::AUTO.iter().position(|&s| s == Stage::Swap).unwrap();
+    Stage::AUTO[..=end].to_vec()
+}
+
 fn options(engine: Engine, triangles: usize) -> SimplifyOptions {
     SimplifyOptions::default()
         .with_engine(engine)
         .with_seams(Seams::Auto)
         .with_target(Target::Triangles(triangles))
+        .with_ladder(up_to_swaps())
 }
 
-/// The default ladder without the swap stage: what the ladder did before it.
+/// That ladder without the swap stage: what the ladder did before it.
 fn without_swaps(o: &SimplifyOptions) -> SimplifyOptions {
-    let stages = Stage::AUTO
+    let stages = up_to_swaps()
         .into_iter()
         .filter(|&s| s != Stage::Swap)
         .collect();
