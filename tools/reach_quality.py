@@ -6,9 +6,14 @@ and ratio whose reached triangle count differs, both binaries simplify it again 
 set; with UVs also the texture deviation's RMS). Prints a Markdown table; an output that
 reaches further at a higher error shows what the extra reach cost.
 
+With `--peers PYTHON` (the interpreter of peers/setup.sh's .venv-peers), the peers of
+peers/peers.py (fast-simplification, pymeshlab-default, meshoptimizer) also simplify each
+input's positions (written by the after binary as PLY, unsimplified) to the after run's
+triangle count, and `glb_error` measures them the same way: a second table.
+
     python3 tools/reach_quality.py BEFORE.json AFTER.json --before-bin A --after-bin B \
         --error-bin target/release/glb_error [--shared ../shared] [--min-triangles 1000] \
-        [-- EXTRA SIMPLIFY ARGS]
+        [--peers .venv-peers/bin/python] [-- EXTRA SIMPLIFY ARGS]
 """
 
 import argparse
@@ -37,6 +42,7 @@ def main():
     ap.add_argument("--error-bin", default="target/release/glb_error")
     ap.add_argument("--shared", default=os.environ.get("CURVLOD_SHARED", "../shared"))
     ap.add_argument("--min-triangles", type=int, default=1000)
+    ap.add_argument("--peers", help="python with the peers installed (peers/setup.sh)")
     argv = sys.argv[1:]
     extra = argv[argv.index("--") + 1:] if "--" in argv else []
     a = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
@@ -52,6 +58,7 @@ def main():
           "| RMS before → after | texture RMS before → after |")
     print("|---|---|---|---|---|---|---|")
     fmt = lambda x: "-" if x is None else f"{x:.3e}"
+    reached = []
     with tempfile.TemporaryDirectory() as tmp:
         for r in rows:
             name = r["mesh"]
@@ -65,6 +72,38 @@ def main():
                   f"| {fmt(m0['hausdorff'])} → {fmt(m1['hausdorff'])} "
                   f"| {fmt(m0['rms'])} → {fmt(m1['rms'])} "
                   f"| {fmt(m0['texture_rms'])} → {fmt(m1['texture_rms'])} |")
+            reached.append((name, path, r["ratio"], m1))
+        if a.peers:
+            peers_table(a, reached, tmp, fmt)
+
+
+PEERS = ["fast-simplification", "pymeshlab-default", "meshoptimizer"]
+
+
+def peers_table(a, reached, tmp, fmt):
+    """The peers at the after run's triangle counts (see the module doc)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    script = os.path.join(here, "..", "peers", "peers.py")
+    print("\nThe peers at the after run's triangle counts (Hausdorff / RMS, the same measure):\n")
+    print("| mesh | ratio | curvlod after | " + " | ".join(PEERS) + " |")
+    print("|---|---|---|" + "---|" * len(PEERS))
+    for name, path, ratio, m1 in reached:
+        n = m1["triangles"]
+        src = os.path.join(tmp, "positions.ply")
+        subprocess.run([a.after_bin, "simplify", path, "-o", src, "--ratio", "1",
+                        "--no-attributes", "--quiet"], check=True)
+        out = os.path.join(tmp, "peers")
+        subprocess.run([a.peers, script, src, "--triangles", str(n), "--out", out,
+                        "--methods", ",".join(PEERS), "--quiet"], check=True)
+        cells = []
+        for method in PEERS:
+            result = os.path.join(out, f"positions.{method}.{n}.ply")
+            line = subprocess.run([a.error_bin, path, result], check=True, capture_output=True,
+                                  text=True).stdout.splitlines()[0]
+            m = json.loads(line)
+            cells.append(f"{m['triangles']}: {fmt(m['hausdorff'])} / {fmt(m['rms'])}")
+        print(f"| {name} | {ratio} | {n}: {fmt(m1['hausdorff'])} / {fmt(m1['rms'])} | "
+              + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
