@@ -8,7 +8,7 @@ use curvlod_decimate::{simplify, Engine, Seams, Simplified, SimplifyOptions, Sta
 use curvlod_mesh::{shapes, Mesh, MeshBuilder, Vec2};
 
 mod support;
-use support::{on_threads, shared_mesh};
+use support::{on_threads, shared_mesh, unchanged_where_reached};
 
 const ENGINES: [Engine; 2] = [Engine::Greedy, Engine::Passes];
 
@@ -164,21 +164,12 @@ fn a_cut_copies_wedges_and_replays_their_attributes() {
 /// Levels the ladder reaches without the stage are the same, bit for bit, with it.
 #[test]
 fn levels_reached_without_cuts_do_not_change() {
-    for m in [thin_torus(), shapes::torus(1.0, 0.4, 24, 12)] {
-        for engine in ENGINES {
-            for target in [20, 40, 120] {
-                let o = options(engine, Target::Triangles(target));
-                let old = run(&m, &without_handles(&o));
-                if old.report.triangles > target {
-                    continue;
-                }
-                let out = run(&m, &o);
-                assert_eq!(out.mesh, old.mesh, "{engine:?} {target}");
-                assert_eq!(out.record, old.record);
-                assert_eq!(out.report, old.report);
-            }
-        }
-    }
+    unchanged_where_reached(
+        &[thin_torus(), shapes::torus(1.0, 0.4, 24, 12)],
+        &[20, 40, 120],
+        |engine, target| options(engine, Target::Triangles(target)),
+        without_handles,
+    );
 }
 
 /// The same outputs on one and on four threads.

@@ -9,7 +9,7 @@ use curvlod_decimate::{
 use curvlod_mesh::{shapes, Mesh, Vec3};
 
 mod support;
-use support::on_threads;
+use support::{on_threads, unchanged_where_reached};
 
 /// The closed surface of the cells of an `nx × ny × 1` slab minus `holes` (cells `(x, y)`),
 /// each cell face cut into `k × k` quads of two triangles, wound outward: a plate with one
@@ -218,21 +218,12 @@ fn under_a_tight_error_bound_swaps_keep_the_surface_within_it() {
 /// Levels the ladder reached without swaps are the same, bit for bit, with them.
 #[test]
 fn levels_reached_without_swaps_do_not_change() {
-    for m in [genus_two_plate(), shapes::torus(1.0, 0.4, 24, 12)] {
-        for engine in [Engine::Greedy, Engine::Passes] {
-            for target in [20, 32, 40, 60, 120] {
-                let o = options(engine, target);
-                let old = run(&m, &without_swaps(&o));
-                if old.report.triangles > target {
-                    continue;
-                }
-                let out = run(&m, &o);
-                assert_eq!(out.mesh, old.mesh, "{engine:?} {target}");
-                assert_eq!(out.record, old.record);
-                assert_eq!(out.report, old.report);
-            }
-        }
-    }
+    unchanged_where_reached(
+        &[genus_two_plate(), shapes::torus(1.0, 0.4, 24, 12)],
+        &[20, 32, 40, 60, 120],
+        options,
+        without_swaps,
+    );
 }
 
 #[test]

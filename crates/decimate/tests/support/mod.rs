@@ -1,11 +1,12 @@
 //! What the decimate crate's test files share: the engine each test runs with, the skip that
-//! fails under CI, and the meshes of ../shared.
+//! fails under CI, the meshes of ../shared, and the check that a new ladder stage leaves the
+//! levels the ladder reached without it alone.
 // Each test file compiles this module on its own and uses a part of it.
 #![allow(dead_code)]
 
 use std::cell::Cell;
 
-use curvlod_decimate::Engine;
+use curvlod_decimate::{simplify, Engine, SimplifyOptions};
 use curvlod_mesh::Mesh;
 
 thread_local! {
@@ -61,4 +62,30 @@ pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
         .build()
         .unwrap()
         .install(f)
+}
+
+/// For every mesh, engine and target of `targets` triangles: where the options `without`
+/// makes of `with`'s (the ladder without a stage) reach the target, `with`'s give the same
+/// mesh, record and report, bit for bit.
+pub fn unchanged_where_reached(
+    meshes: &[Mesh],
+    targets: &[usize],
+    with: impl Fn(Engine, usize) -> SimplifyOptions,
+    without: impl Fn(&SimplifyOptions) -> SimplifyOptions,
+) {
+    for m in meshes {
+        for engine in [Engine::Greedy, Engine::Passes] {
+            for &target in targets {
+                let o = with(engine, target);
+                let old = simplify(m, &without(&o)).unwrap();
+                if old.report.triangles > target {
+                    continue;
+                }
+                let out = simplify(m, &o).unwrap();
+                assert_eq!(out.mesh, old.mesh, "{engine:?} {target}");
+                assert_eq!(out.record, old.record);
+                assert_eq!(out.report, old.report);
+            }
+        }
+    }
 }
