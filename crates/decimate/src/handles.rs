@@ -10,21 +10,26 @@
 //! A cut is one collapse and some splits. Edge `(a, b)` of two triangles whose ends share
 //! neighbours `c₁ … c_m` besides its triangles' apexes (each cycle `a b cᵢ` goes around a
 //! handle) collapses through the link condition: the surface is pinched at each edge
-//! `(v, cᵢ)`, which now has four triangles, two from each side of its cycle. Then `v` splits
-//! into the closed fans its triangles make once cut at those edges (`m + 1` of them when the
-//! cycles lie side by side), and each `cᵢ` in two along its pinch, the new copies taking
-//! their fan's triangles. The result is a manifold again, with the genus `m` lower (or, where
-//! a cycle separated the surface, a component more); it has two triangles fewer, as after any
-//! collapse. A cut whose fans do not close up that way (cycles that cross) is not made. The
-//! copies start where `v` and `cᵢ` are, each with the quadric of the vertex it came from, and
-//! the collapses that follow move the sides apart.
+//! `(v, cᵢ)`, which now has four triangles, two from each side of its cycle, and `v`'s link is
+//! a closed walk through each `cᵢ` twice. Then `v` splits into closed fans: at each `cᵢ` the
+//! two arcs of the walk that arrive are joined to the two that leave, one way or the other,
+//! so that the walk falls apart into simple cycles (`m + 1` of them when the cycles lie side
+//! by side, fewer when they cross), one fan and one copy of `v` each. Each `cᵢ` then splits
+//! into one copy per cycle of its own link (one or two). The result is a manifold again, with
+//! two triangles fewer, as after any collapse, and χ higher by the copies made: the genus
+//! drops by half that. The copies start where `v` and `cᵢ` are, each with the quadric of the
+//! vertex it came from, and the collapses that follow move the sides apart.
 //!
 //! A cut is allowed when half the length of `(a, b)` (the most the cycle's sides move to meet)
 //! and the collapse's error are within the level's error, as [`crate::Stage::Prune`] bounds a
 //! pruned piece (so that cuts do not raise the bound they are held to), and the collapse
 //! passes every other check (faces turning over, slivers, the error bound). Only
 //! vertices of one closed fan and one wedge take part (no border, seam, curve or twin), and
-//! the thinnest handles go first.
+//! the thinnest handles go first. A cut must leave the surface one piece: a cycle that
+//! separates it (a thin neck) removes no handle, and the two closed pieces would each need
+//! four triangles at least. Only after pruning, and when the piece it cuts off is smaller
+//! than the rest and within the level's error, does such a cut go ahead, the piece pruned at
+//! once.
 
 use crate::adjacency::{slot, DEAD};
 use crate::kinds::VertexKind;
@@ -232,7 +237,7 @@ impl State<'_> {
         // by half that, less the piece split off.
         let copies = sides.kept.len() + sides.pinched.len();
         debug_assert_eq!(copies % 2, 0);
-        self.handles += copies / 2 - usize::from(split);
+        self.handles += (copies / 2).saturating_sub(usize::from(split));
         if split {
             self.prune(bound_sq);
         }
@@ -244,9 +249,9 @@ impl State<'_> {
     /// edges opposite it, in winding order) is a closed walk through each of `pinched` twice:
     /// at each, the two arcs that arrive are joined to the two that leave one way or the other
     /// (the first way that works, in a fixed order), so that the walk falls apart into simple
-    /// cycles, one fan each (the first stays at `k`). Each of `pinched` then has one link
-    /// cycle per fan around it (two when both its pinched triangles pairs went to different
-    /// copies the same way round, else one). `None` when no joining gives simple cycles.
+    /// cycles, one fan each (the first stays at `k`). Each of `pinched` then splits into one
+    /// copy per cycle of its own link, once the copies of `k` in it are told apart (one or
+    /// two cycles; the first stays). `None` when no joining gives simple cycles.
     fn pinch_sides(&self, r: u32, k: u32, pinched: &[u32]) -> Option<Sides> {
         let at_k = |x: u32| if x == r { k } else { x };
         let tri = |f: u32| self.tris[f as usize].map(at_k);
