@@ -217,6 +217,7 @@ impl State<'_> {
             return false;
         }
         let error = plan.error_sq.sqrt() as f32;
+        let first_entry = self.record.collapses().len();
         self.apply(&plan, s);
         let v = plan.keep;
         let mut touched: Vec<u32> = vec![v];
@@ -239,7 +240,10 @@ impl State<'_> {
         debug_assert_eq!(copies % 2, 0);
         self.handles += (copies / 2).saturating_sub(usize::from(split));
         if split {
+            // The piece goes with the cut: one step of the record, so that no level holds it
+            // cut off but not yet gone.
             self.prune(bound_sq);
+            self.record.one_step_from(first_entry, self.live);
         }
         true
     }

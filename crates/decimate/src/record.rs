@@ -54,8 +54,9 @@ pub struct Collapse {
     /// ([`crate::Stage::Handles`]). `kept` is a new position (the next index after the input's
     /// and the earlier splits'), made where `removed` is (`position`); `removed` stays. The
     /// corners that move to the new position are re-pointed just before the entry, and the
-    /// entry shares `triangles_after` and `error` with the collapse before it (the cut is the
-    /// collapse and its splits, so that a replay takes all or none).
+    /// entry shares `triangles_after` with the collapse before it (the cut is the collapse and
+    /// its splits, and the pruning of the piece it cuts off if any, so that a replay takes all
+    /// or none); `error` is the collapse's.
     pub split: bool,
     /// End of this collapse's wedge pairs in the record's pair list.
     pairs_end: u32,
@@ -175,6 +176,15 @@ impl CollapseRecord {
         self.push(from, to, position, triangles_after, error);
         if let Some(c) = self.collapses.last_mut() {
             c.split = true;
+        }
+    }
+
+    /// Makes the entries from `from` on one step: each takes `triangles_after`, the count once
+    /// the last of them is done, so that a replay takes all of them or none (a cut that cuts
+    /// off a piece, and the pruning of that piece, [`crate::Stage::Handles`]).
+    pub(crate) fn one_step_from(&mut self, from: usize, triangles_after: usize) {
+        for c in &mut self.collapses[from..] {
+            c.triangles_after = triangles_after as u32;
         }
     }
 

@@ -238,3 +238,48 @@ fn a_cut_may_cut_off_a_small_piece_which_goes() {
         new.mesh
     );
 }
+
+/// Every level a run's record replays, those between cuts included, is a closed manifold of
+/// the input's pieces: a cut's collapse and its splits come back together, and so do a cut
+/// that cuts off a piece and its pruning (a step of several triangles, so a level may hold
+/// more than asked).
+#[test]
+fn levels_between_cuts_replay_as_manifolds() {
+    let mut cases = vec![
+        (
+            thin_torus(),
+            Engine::Greedy,
+            8,
+            vec![30, 20, 16, 14, 12, 10],
+        ),
+        (
+            with_attributes(&thin_torus()),
+            Engine::Passes,
+            8,
+            vec![30, 20, 16, 14, 12, 10],
+        ),
+    ];
+    if let Some(m) = shared_mesh("cgal-data/data/meshes/couplingdown.off") {
+        cases.push((m, Engine::Greedy, 20, vec![94, 90, 80, 74, 60, 40, 30]));
+    }
+    for (m, engine, target, counts) in cases {
+        let deep = run(&m, &options(engine, Target::Triangles(target)));
+        assert!(deep.report.handles > 0, "{engine:?}");
+        let levels = deep.record.levels(&m, &counts).unwrap();
+        for (level, &t) in levels.iter().zip(&counts) {
+            assert!(level.triangle_count() >= t, "{engine:?}");
+            let r = level.topology_report();
+            assert!(r.watertight, "{engine:?} {t}: {r:?}");
+            assert_eq!(
+                r.nonmanifold_edges + r.nonmanifold_vertices,
+                0,
+                "{engine:?} {t}"
+            );
+            assert_eq!(
+                r.components,
+                m.topology_report().components,
+                "{engine:?} {t}"
+            );
+        }
+    }
+}
