@@ -24,8 +24,9 @@ use curvlod_mesh::{Attributes, Mesh, MeshError, Vec3};
 
 use crate::attributes::{assemble, Grown, Layout};
 
-/// One edge collapse, one position of a pruned component ([`crate::Stage::Prune`]), or one
-/// removal of bubbles ([`crate::Stage::Bubbles`]).
+/// One edge collapse, one position of a pruned component ([`crate::Stage::Prune`]), one
+/// removal of bubbles ([`crate::Stage::Bubbles`]), or one split of a position where a handle
+/// was cut ([`crate::Stage::Handles`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Collapse {
     /// The position that disappears.
@@ -158,7 +159,7 @@ impl CollapseRecord {
     }
 
     /// Appends a split of position `from` into itself and the new position `to` at
-    /// `position` (see [`Collapse::split`]); `wedges` are `(old wedge, new wedge, its
+    /// `position` (see [`Collapse::split`]); `wedge` is `(old wedge, new wedge, its
     /// attributes)` with attributes. The corners that move were pushed with
     /// [`Self::push_swap`].
     pub(crate) fn push_split(
