@@ -116,14 +116,18 @@ impl State<'_> {
 
     /// Every handle of width at most `bound_sq`, thinnest first (ties by vertex).
     fn handles_within(&self, bound_sq: f64) -> Vec<Handle> {
+        // Neighbour lists, made when first needed (as the far end of an earlier edge, or here).
         let mut lists: Vec<Option<Vec<u32>>> = vec![None; self.pos.len()];
         let mut out = Vec::new();
         for a in 0..self.pos.len() as u32 {
             if !self.cuttable(a) {
                 continue;
             }
-            let mut na = Vec::new();
-            self.neighbours(a, &mut na);
+            let na = lists[a as usize].take().unwrap_or_else(|| {
+                let mut na = Vec::new();
+                self.neighbours(a, &mut na);
+                na
+            });
             for &b in &na {
                 if b <= a || !self.cuttable(b) {
                     continue;
@@ -141,7 +145,6 @@ impl State<'_> {
                     out.push(h);
                 }
             }
-            lists[a as usize] = Some(na);
         }
         out.sort_by(|x, y| {
             x.width_sq
